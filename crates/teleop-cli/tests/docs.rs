@@ -139,44 +139,58 @@ fn documented_commands_run() {
 
 #[test]
 fn every_command_has_its_page() {
+    use clap::CommandFactory;
     let docs = repo_root().join("docs");
     let index = read(&docs.join("README.md"));
-    for (page, command) in [
-        ("analyze", "teleop analyze"),
-        ("lti-poles", "teleop lti poles"),
-        ("lti-zeros", "teleop lti zeros"),
-        ("lti-freqresp", "teleop lti freqresp"),
-        ("lti-norm", "teleop lti norm"),
-        ("lti-c2d", "teleop lti c2d"),
-        ("lti-hinfsyn", "teleop lti hinfsyn"),
-        ("mu", "teleop mu"),
-        ("register", "teleop register"),
-        ("fpaa", "teleop fpaa"),
-        ("identify", "teleop identify hybrid"),
-        ("simulate", "teleop simulate"),
-        ("lti-musyn", "teleop lti musyn"),
-        ("qc", "teleop qc"),
-        ("experiment", "teleop experiment"),
-        ("robust", "teleop robust"),
-    ] {
+    // The commands come from the parser itself, so a new command without a page fails here:
+    // `lti` has one page per subcommand (`lti-poles.md`), every other command one page, which
+    // shows each of its subcommands (`identify.md`: hybrid and greybox).
+    let cli = teleop_cli::cli::Cli::command();
+    let mut pages: Vec<(String, String, Vec<String>)> = vec![];
+    for c in cli.get_subcommands().filter(|c| c.get_name() != "help") {
+        let name = c.get_name().to_string();
+        let subs: Vec<String> = c
+            .get_subcommands()
+            .map(|s| s.get_name().to_string())
+            .filter(|s| s != "help")
+            .collect();
+        if name == "lti" {
+            for s in subs {
+                pages.push((format!("lti-{s}"), format!("teleop lti {s}"), vec![]));
+            }
+        } else {
+            let shown = subs.iter().map(|s| format!("teleop {name} {s}")).collect();
+            pages.push((name.clone(), format!("teleop {name}"), shown));
+        }
+    }
+    assert!(
+        pages.len() >= 16,
+        "the parser lists the commands: {pages:?}"
+    );
+    for (page, command, shown) in pages {
         let path = docs.join("commands").join(format!("{page}.md"));
         let text = read(&path);
         assert!(
-            text.starts_with(&format!("# `{command}`")),
-            "{} opens with its command",
+            text.starts_with(&format!("# `{command}")),
+            "{} opens with its command {command}",
             path.display()
         );
         assert!(
             index.contains(&format!("(commands/{page}.md)")),
             "docs/README.md links {page}"
         );
-        // each page shows the command run
+        // each page shows the command run, and every subcommand of a group
+        let examples = fenced_lines(&text, "sh");
         assert!(
-            fenced_lines(&text, "sh")
-                .iter()
-                .any(|(_, l)| l.starts_with(command)),
+            examples.iter().any(|(_, l)| l.starts_with(&command)),
             "{page} has an example"
         );
+        for sub in shown {
+            assert!(
+                examples.iter().any(|(_, l)| l.starts_with(&sub)),
+                "{page} has an example of {sub}"
+            );
+        }
     }
 }
 

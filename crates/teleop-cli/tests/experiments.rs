@@ -89,6 +89,23 @@ fn bad_names_and_options_are_bad_input() {
         &["--runs"],
     );
     fails(
+        &["experiment", "ht-delay", "--runs", "5"],
+        None,
+        2,
+        &[
+            "--runs",
+            "ht-delay",
+            "draws no random numbers",
+            "ht-population",
+        ],
+    );
+    fails(
+        &["experiment", "peb-sampling", "--seed", "7"],
+        None,
+        2,
+        &["--seed", "peb-sampling"],
+    );
+    fails(
         &["experiment", "ht-delay", "--time-limit=-1"],
         None,
         2,

@@ -220,6 +220,9 @@ pub struct Entry {
     pub source: &'static str,
     /// The protocol.
     pub run: RunFn,
+    /// Whether the protocol draws random numbers, i.e. takes [`Options::runs`] and
+    /// [`Options::seed`] (`--runs`, `--seed`); a deterministic protocol rejects them.
+    pub monte_carlo: bool,
 }
 
 impl std::fmt::Debug for Entry {
@@ -241,6 +244,7 @@ pub fn builtin() -> Vec<Entry> {
                   the sampled loop becomes unstable",
             source: "seed 002 §6 (Figs 8, 9, 11)",
             run: crate::peb_sampling::run,
+            monte_carlo: false,
         },
         Entry {
             name: "ht-population",
@@ -249,6 +253,7 @@ pub fn builtin() -> Vec<Entry> {
                   oscillation (--runs N, --seed S)",
             source: "seed 000 §II-G, Table I",
             run: crate::population::run_experiment,
+            monte_carlo: true,
         },
         Entry {
             name: "ht-architectures",
@@ -256,6 +261,7 @@ pub fn builtin() -> Vec<Entry> {
                       steady-state position and force errors, lag, oscillation",
             source: "seed 000 Table II",
             run: crate::ht_experiments::architectures,
+            monte_carlo: false,
         },
         Entry {
             name: "ht-delay",
@@ -263,6 +269,7 @@ pub fn builtin() -> Vec<Entry> {
                       aligned errors, oscillation",
             source: "seed 000 Figs 9-10",
             run: crate::ht_experiments::delay,
+            monte_carlo: false,
         },
         Entry {
             name: "ht-stiffness",
@@ -270,6 +277,7 @@ pub fn builtin() -> Vec<Entry> {
                       0.8 N/mm: RMS error and oscillation",
             source: "seed 000 Table III",
             run: crate::ht_experiments::stiffness,
+            monte_carlo: false,
         },
     ]
 }

@@ -36,9 +36,9 @@ pub struct ExperimentArgs {
     /// Number of Monte Carlo runs (population experiments)
     #[arg(long, value_name = "N")]
     pub runs: Option<usize>,
-    /// Seed of every random draw
-    #[arg(long, value_name = "SEED", default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of every random draw (population experiments; default 1)
+    #[arg(long, value_name = "SEED")]
+    pub seed: Option<u64>,
     /// Stop after this many seconds of wall-clock time and report the runs done (marked
     /// interrupted)
     #[arg(long, value_name = "SECONDS")]
@@ -140,6 +140,29 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
     if a.runs == Some(0) {
         return Err(InputError::new("--runs", "must be at least 1").into());
     }
+    if !entry.monte_carlo {
+        let flag = match (a.runs, a.seed) {
+            (Some(_), _) => Some("--runs"),
+            (None, Some(_)) => Some("--seed"),
+            (None, None) => None,
+        };
+        if let Some(flag) = flag {
+            let random: Vec<&str> = entries
+                .iter()
+                .filter(|e| e.monte_carlo)
+                .map(|e| e.name)
+                .collect();
+            return Err(InputError::new(
+                flag,
+                format!(
+                    "experiment {} draws no random numbers; only {} take --runs and --seed",
+                    entry.name,
+                    random.join(", ")
+                ),
+            )
+            .into());
+        }
+    }
     let cancel = Arc::new(AtomicBool::new(false));
     if let Some(limit) = a.time_limit {
         if !(limit.is_finite() && limit >= 0.0) {
@@ -172,7 +195,9 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
     let mut opts = Options::default();
     opts.quick = a.quick;
     opts.runs = a.runs;
-    opts.seed = a.seed;
+    if let Some(seed) = a.seed {
+        opts.seed = seed;
+    }
     let ctl = Control {
         cancel: &cancel,
         progress: &progress,

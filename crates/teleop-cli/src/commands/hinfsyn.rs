@@ -127,23 +127,13 @@ pub fn hinfsyn(args: &HinfsynArgs) -> Result<Output> {
         )
         .into());
     }
-    let (m, p) = (system.ninputs(), system.noutputs());
-    for (flag, k, total, what) in [
-        ("--ncon", args.ncon, m, "inputs"),
-        ("--nmeas", args.nmeas, p, "outputs"),
-    ] {
-        if k == 0 || k >= total {
-            return Err(InputError::new(
-                flag,
-                format!(
-                    "must lie between 1 and {} (the plant {src} has {total} {what}, and at least \
-                     one must remain for w or z), got {k}",
-                    total.saturating_sub(1)
-                ),
-            )
-            .into());
-        }
-    }
+    check_partition(
+        &src,
+        system.ninputs(),
+        system.noutputs(),
+        args.ncon,
+        args.nmeas,
+    )?;
     let ss = system.to_ss()?;
     let plant = GenPlant::new(ss, args.nmeas, args.ncon)?;
     let sol = synth(&plant, &opts)?;
@@ -230,4 +220,32 @@ pub fn hinfsyn(args: &HinfsynArgs) -> Result<Output> {
         }
     ));
     Ok(Output { json, text })
+}
+
+/// Check `--ncon` against the plant's `inputs` and `--nmeas` against its `outputs`: each
+/// must leave at least one exogenous input w / performance output z (shared by `hinfsyn` and
+/// `musyn`).
+pub(crate) fn check_partition(
+    src: &str,
+    inputs: usize,
+    outputs: usize,
+    ncon: usize,
+    nmeas: usize,
+) -> Result<(), InputError> {
+    for (flag, k, total, what) in [
+        ("--ncon", ncon, inputs, "inputs"),
+        ("--nmeas", nmeas, outputs, "outputs"),
+    ] {
+        if k == 0 || k >= total {
+            return Err(InputError::new(
+                flag,
+                format!(
+                    "must lie between 1 and {} (the plant {src} has {total} {what}, and at least \
+                     one must remain for w or z), got {k}",
+                    total.saturating_sub(1)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -121,21 +121,7 @@ pub fn musyn(args: &MusynArgs) -> Result<Output> {
         .into());
     }
     let (m, p) = (system.ninputs(), system.noutputs());
-    for (flag, k, total, what) in [
-        ("--ncon", args.ncon, m, "inputs"),
-        ("--nmeas", args.nmeas, p, "outputs"),
-    ] {
-        if k == 0 || k >= total {
-            return Err(InputError::new(
-                flag,
-                format!(
-                    "must lie between 1 and {} (the plant {src} has {total} {what}), got {k}",
-                    total.saturating_sub(1)
-                ),
-            )
-            .into());
-        }
-    }
+    super::hinfsyn::check_partition(&src, m, p, args.ncon, args.nmeas)?;
     let (nw, nz) = (m - args.ncon, p - args.nmeas);
     if nw != full.delta_rows() || nz != full.delta_cols() {
         return Err(InputError::new(

@@ -23,6 +23,7 @@ pub fn entry() -> Entry {
                   ratios 0.1-10 (4 x 10 x 10 cells; --quick: one gear pair, Q_beta1 only)",
         source: "seed 003 §IV, Figs 6-9",
         run,
+        monte_carlo: false,
     }
 }
 
