@@ -37,3 +37,5 @@ pub use robstab::{robstab, robstab_with, RobStab, RobStabOptions};
 pub use uncertain::UncertainReal;
 pub mod wcgain;
 pub use wcgain::{wcgain, WcGain, WcGainOptions};
+pub mod dynamic;
+pub use dynamic::{robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic};
