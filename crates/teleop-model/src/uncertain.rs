@@ -41,13 +41,18 @@ use crate::uncertainty::{nominal_value, set_value};
 use teleop_lti::{DelayInterconnect, DelaySs, Mat, Ss, TimeDomain};
 use teleop_robust::uncertain::divide_block;
 use teleop_robust::{robstab_with, RobStab, RobStabOptions, UncertainReal};
+use teleop_robust::{AllPassDelta, UncertainDynamic};
 
 /// Builder of a diagram in which parameters may be uncertain.
 struct Builder<'a> {
     ic: DelayInterconnect,
     unc: &'a [UncertainReal],
+    dynamic: &'a [UncertainDynamic],
+    /// Δ(s) closed inside the diagram per dynamic block (None: pulled out as channels).
+    closed: Option<&'a [AllPassDelta]>,
     s: &'a Scenario,
     used: Vec<String>,
+    used_dynamic: Vec<String>,
 }
 
 impl<'a> Builder<'a> {
@@ -55,9 +60,38 @@ impl<'a> Builder<'a> {
         Builder {
             ic: DelayInterconnect::new(),
             unc,
+            dynamic: &[],
+            closed: None,
             s,
             used: Vec::new(),
+            used_dynamic: Vec::new(),
         }
+    }
+
+    /// The dynamic block on `target`, if declared: its Δ input names (`w_…`) after adding the
+    /// weights `z_i = W · signals[i]` and, when the block is closed, `w_i = Δ(s) z_i`.
+    fn dynamic_on(&mut self, target: &str, signals: &[&str]) -> Result<Option<Vec<String>>> {
+        let Some(i) = self.dynamic.iter().position(|d| d.on == target) else {
+            return Ok(None);
+        };
+        let d = &self.dynamic[i];
+        if d.repeat != signals.len() {
+            return Err(ModelError::Invalid(format!(
+                "the dynamic block {} on {target} acts on {} channels, the model has {}",
+                d.name,
+                d.repeat,
+                signals.len()
+            )));
+        }
+        self.used_dynamic.push(d.name.clone());
+        let (ws, zs) = (d.w_names(), d.z_names());
+        for ((sig, w), z) in signals.iter().zip(&ws).zip(&zs) {
+            self.ic.add(&d.weight_block(sig, z)?);
+            if let Some(c) = self.closed {
+                self.ic.add(&c[i].block(z, w)?);
+            }
+        }
+        Ok(Some(ws))
     }
 
     fn nominal(&self, name: &str) -> Result<f64> {
@@ -136,9 +170,28 @@ impl<'a> Builder<'a> {
                 self.s.architecture
             )));
         }
+        if let Some(d) = self
+            .dynamic
+            .iter()
+            .find(|d| !self.used_dynamic.contains(&d.name))
+        {
+            return Err(ModelError::Invalid(format!(
+                "the dynamic block {} on {} has no place in the {} {} loop",
+                d.name,
+                d.on,
+                self.s.system.name(),
+                self.s.architecture
+            )));
+        }
         let mut ins: Vec<String> = self.unc.iter().map(|p| p.w_name()).collect();
-        ins.extend(inputs.iter().map(|s| s.to_string()));
         let mut outs: Vec<String> = self.unc.iter().map(|p| p.z_name()).collect();
+        if self.closed.is_none() {
+            for d in self.dynamic {
+                ins.extend(d.w_names());
+                outs.extend(d.z_names());
+            }
+        }
+        ins.extend(inputs.iter().map(|s| s.to_string()));
         outs.extend(outputs.iter().map(|s| s.to_string()));
         let ins: Vec<&str> = ins.iter().map(String::as_str).collect();
         let outs: Vec<&str> = outs.iter().map(String::as_str).collect();
@@ -156,17 +209,43 @@ impl<'a> Builder<'a> {
 /// Supported: the human kind (all architectures) and the continuous robot PEB and DFR;
 /// sampled and four-channel scenarios are [`ModelError::Invalid`].
 pub fn uncertain_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
+    uncertain_loop_dynamic(s, unc, &[], None)
+}
+
+/// [`uncertain_loop`] with complex dynamic blocks (see the [module docs](self) and
+/// [`crate::uncertainty::dynamic_targets`]): with `closed = None` each block's channels
+/// ([`UncertainDynamic::w_names`], `z_names`) follow the real parameters' in the inputs and
+/// outputs, `[w_<p>…, w_<block>…, exogenous]` → `[z_<p>…, z_<block>…, outputs]`; with
+/// `closed = Some(Δ)` block j is closed inside the diagram by `Δ[j](s)` (the scenario rebuilt
+/// with that transfer replaced by Ĝ(1 + W Δ)) and has no channels.
+pub fn uncertain_loop_dynamic(
+    s: &Scenario,
+    unc: &[UncertainReal],
+    dynamic: &[UncertainDynamic],
+    closed: Option<&[AllPassDelta]>,
+) -> Result<DelaySs> {
+    if let Some(c) = closed {
+        if c.len() != dynamic.len() {
+            return Err(ModelError::Invalid(format!(
+                "{} perturbations for {} dynamic blocks",
+                c.len(),
+                dynamic.len()
+            )));
+        }
+    }
+    let mut b = Builder::new(s, unc);
+    b.dynamic = dynamic;
+    b.closed = closed;
     match s.system {
-        SystemKind::Human => human_loop(s, unc),
-        SystemKind::Robot => robot_loop(s, unc),
+        SystemKind::Human => human_loop(s, b),
+        SystemKind::Robot => robot_loop(s, b),
     }
 }
 
-fn human_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
+fn human_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
     let arch: HumanArchitecture = s.architecture.parse()?;
     let gains = s.gains.unwrap_or_default().to_gains();
     let tau = s.channel.delay;
-    let mut b = Builder::new(s, unc);
     // the laws and channels, as in HumanTeleop::diagram
     if arch.uses_estimate() {
         let e = s.estimate.ok_or_else(|| {
@@ -181,21 +260,36 @@ fn human_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
         add_forward_channel(&mut b.ic, tau)?;
         add_backward_channel(&mut b.ic, tau)?;
     }
-    // novice, seed 000 eq. (1)
+    // novice, seed 000 eq. (1); a dynamic block makes x_n = (1 + WΔ) x̂_n and v_n = (1 + WΔ) v̂_n
+    // (the same Δ on the position and its derivative: a repeated complex scalar)
+    let nov_dyn = b.dynamic.iter().any(|d| d.on == "novice");
+    let (xn, vn) = if nov_dyn {
+        ("nov_x", "nov_v")
+    } else {
+        ("x_n", "v_n")
+    };
     b.integ("xdot_nu", "x_nu")?;
-    b.integ("v_n", "x_n")?;
-    b.integ("nov_acc", "v_n")?;
-    b.sum("nov_ex", &["+x_nu", "-x_n"])?;
-    b.sum("nov_ev", &["+xdot_nu", "-v_n"])?;
+    b.integ(vn, xn)?;
+    b.integ("nov_acc", vn)?;
+    b.sum("nov_ex", &["+x_nu", &format!("-{xn}")])?;
+    b.sum("nov_ev", &["+xdot_nu", &format!("-{vn}")])?;
     b.gain("k_n", "nov_ex", "nov_fk")?;
     b.gain("b_n", "nov_ev", "nov_fb")?;
     b.sum("nov_f", &["+nov_fk", "+nov_fb"])?;
     b.divide(&["m_n"], "nov_f", "nov_acc")?;
-    // environment, eq. (2)
+    if let Some(w) = b.dynamic_on("novice", &[xn, vn])? {
+        b.sum("x_n", &["+nov_x", &format!("+{}", w[0])])?;
+        b.sum("v_n", &["+nov_v", &format!("+{}", w[1])])?;
+    }
+    // environment, eq. (2); a dynamic block: f_n = −(Ẑ_e v_n + w), z = W Ẑ_e v_n
     b.gain("k_e", "x_n", "env_fk")?;
     b.gain("b_e", "v_n", "env_fb")?;
-    b.sum("f_n", &["-env_fk", "-env_fb"])?;
-    // operator, eqs (3)-(6)
+    b.sum("env_f", &["+env_fk", "+env_fb"])?;
+    match b.dynamic_on("environment", &["env_f"])? {
+        Some(w) => b.sum("f_n", &["-env_f", &format!("-{}", w[0])])?,
+        None => b.sum("f_n", &["-env_f"])?,
+    }
+    // operator, eqs (3)-(6); a dynamic block: the body is driven by (1 + WΔ)(f_h + f_o)
     b.integ("v_o", "x_o")?;
     b.integ("op_acc", "v_o")?;
     b.sum("op_xa_dot", &["+x_o_star", "-x_o"])?;
@@ -205,7 +299,11 @@ fn human_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
     b.gain("k_a", "op_x_a", "op_fa")?;
     b.sum("f_o", &["-op_f1", "-op_f2", "+op_fa"])?;
     b.gain("b_o", "v_o", "op_fb")?;
-    b.sum("op_f", &["+f_h", "+f_o", "-op_fb"])?;
+    b.sum("op_in", &["+f_h", "+f_o"])?;
+    match b.dynamic_on("operator", &["op_in"])? {
+        Some(w) => b.sum("op_f", &["+op_in", &format!("+{}", w[0]), "-op_fb"])?,
+        None => b.sum("op_f", &["+op_in", "-op_fb"])?,
+    }
     b.divide(&["m_o"], "op_f", "op_acc")?;
     b.build(
         &crate::closed_loop::CLOSED_LOOP_INPUTS,
@@ -216,7 +314,7 @@ fn human_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
 /// Outputs of the robot loops, as in [`crate::peb`].
 const ROBOT_OUTPUTS: [&str; 6] = ["v_h", "v_s", "x_m", "x_s", "u_m", "u_s"];
 
-fn robot_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
+fn robot_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
     if s.sampling.is_some() {
         return Err(ModelError::Invalid(
             "robust margins of sampled scenarios are not supported (continuous loops only)".into(),
@@ -224,7 +322,6 @@ fn robot_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
     }
     let tau = s.channel.delay;
     let c = TimeDomain::Continuous;
-    let mut b = Builder::new(s, unc);
     // master with the operator's arm merged (crate::peb::terminated_bodies)
     b.integ("v_h", "x_m")?;
     b.integ("m_acc", "v_h")?;
@@ -246,7 +343,15 @@ fn robot_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
                 .peb
                 .ok_or_else(|| ModelError::Invalid("PEB needs [peb]".into()))?;
             let np = g.n_p;
-            b.sum("s_f", &["+u_s", "+f_e_star", "-s_fbs", "-s_fbe", "-s_fke"])?;
+            // environment force Ẑ_e v_s (+ w of a dynamic block), force on the slave device
+            // (× (1 + WΔ) with a dynamic block on the slave)
+            b.sum("s_fenv0", &["+s_fbe", "+s_fke"])?;
+            match b.dynamic_on("environment", &["s_fenv0"])? {
+                Some(w) => b.sum("s_fenv", &["+s_fenv0", &format!("+{}", w[0])])?,
+                None => b.sum("s_fenv", &["+s_fenv0"])?,
+            }
+            b.sum("s_in", &["+u_s", "+f_e_star", "-s_fenv"])?;
+            slave_device(&mut b)?;
             b.add(&gain_block(
                 &[
                     ("x_m", -np * g.kp_m),
@@ -277,8 +382,13 @@ fn robot_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
                 .force_reflection
                 .ok_or_else(|| ModelError::Invalid("DFR needs [force_reflection]".into()))?;
             let np = f.n_p;
-            b.sum("f_e", &["+s_fbe", "+s_fke", "-f_e_star"])?;
-            b.sum("s_f", &["+u_s", "-f_e", "-s_fbs"])?;
+            b.sum("s_fenv0", &["+s_fbe", "+s_fke"])?;
+            match b.dynamic_on("environment", &["s_fenv0"])? {
+                Some(w) => b.sum("f_e", &["+s_fenv0", &format!("+{}", w[0]), "-f_e_star"])?,
+                None => b.sum("f_e", &["+s_fenv0", "-f_e_star"])?,
+            }
+            b.sum("s_in", &["+u_s", "-f_e"])?;
+            slave_device(&mut b)?;
             b.add(&gain_block(&[("f_e_d", -f.k_f)], "u_m", c)?);
             b.add(&gain_block(
                 &[
@@ -302,6 +412,15 @@ fn robot_loop(s: &Scenario, unc: &[UncertainReal]) -> Result<DelaySs> {
         }
     }
     b.build(&["f_h_star", "f_e_star"], &ROBOT_OUTPUTS)
+}
+
+/// The net force on the slave device: `s_f = s_in (+ w) − b_s v_s`, with a dynamic block on
+/// the slave making P_s (1 + WΔ) (input multiplicative, z = W s_in).
+fn slave_device(b: &mut Builder<'_>) -> Result<()> {
+    match b.dynamic_on("slave", &["s_in"])? {
+        Some(w) => b.sum("s_f", &["+s_in", &format!("+{}", w[0]), "-s_fbs"]),
+        None => b.sum("s_f", &["+s_in", "-s_fbs"]),
+    }
 }
 
 /// The scenario with the parameters `names` set to `values`.

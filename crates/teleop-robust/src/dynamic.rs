@@ -214,7 +214,10 @@ pub fn shelf_weight(low: f64, high: f64, corner_hz: [f64; 2]) -> Result<Tf> {
              low f2/f1 = {want}, not {high} (adjust the corners or give num/den)"
         )));
     }
-    let (w1, w2) = (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2);
+    let (w1, w2) = (
+        2.0 * std::f64::consts::PI * f1,
+        2.0 * std::f64::consts::PI * f2,
+    );
     // low (1 + s/w1)/(1 + s/w2) = (low/w1 s + low)/(s/w2 + 1)
     let w = Tf::continuous(&[low / w1, low], &[1.0 / w2, 1.0])?;
     check_weight(&w)?;
@@ -658,7 +661,13 @@ fn sort_dedup(v: &mut Vec<f64>) {
 /// The μ upper bound of M for the structure `s`: with `eps > 0` the first `nr` (real) channels
 /// are regularised — rows `ε M[0..nr, :]` and the real columns repeated, for the complex
 /// scalars c_i of δ_i + ε c_i (see [`crate::robstab`]).
-fn upper_of(m: &Mat<C64>, nr: usize, eps: f64, s: &BlockStructure, opts: &MuOptions) -> Result<f64> {
+fn upper_of(
+    m: &Mat<C64>,
+    nr: usize,
+    eps: f64,
+    s: &BlockStructure,
+    opts: &MuOptions,
+) -> Result<f64> {
     let n = m.nrows();
     let mat = if eps > 0.0 && nr > 0 {
         let k = n + nr;
@@ -820,7 +829,12 @@ mod tests {
             let tf = a.tf().unwrap();
             assert!((tf.eval(C64::new(0.0, w)) - c).norm() < 1e-12);
         }
-        assert_eq!(AllPassDelta::matching(C64::new(-2.0, 0.0), 0.0).unwrap().sign, -1.0);
+        assert_eq!(
+            AllPassDelta::matching(C64::new(-2.0, 0.0), 0.0)
+                .unwrap()
+                .sign,
+            -1.0
+        );
         assert!(AllPassDelta::matching(C64::new(0.0, 1.0), 0.0).is_none());
     }
 

@@ -38,4 +38,6 @@ pub use uncertain::UncertainReal;
 pub mod wcgain;
 pub use wcgain::{wcgain, WcGain, WcGainOptions};
 pub mod dynamic;
-pub use dynamic::{robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic};
+pub use dynamic::{
+    robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic,
+};
