@@ -40,8 +40,8 @@ use crate::scenario::{Scenario, SystemKind};
 use crate::uncertainty::{nominal_value, set_value};
 use teleop_lti::{DelayInterconnect, DelaySs, Mat, Ss, TimeDomain};
 use teleop_robust::uncertain::divide_block;
+use teleop_robust::{robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic};
 use teleop_robust::{robstab_with, RobStab, RobStabOptions, UncertainReal};
-use teleop_robust::{AllPassDelta, UncertainDynamic};
 
 /// Builder of a diagram in which parameters may be uncertain.
 struct Builder<'a> {
@@ -466,6 +466,38 @@ pub fn scenario_robstab(
     )?)
 }
 
+/// The robust stability margin of a validated scenario for the real parameters `unc` and the
+/// dynamic blocks `dynamic` ([`teleop_robust::dynamic::robstab_dynamic`]), with the destabilising
+/// perturbation verified by rebuilding the scenario: the real parameters set to their values
+/// ([`perturbed`]) and each dynamic block's transfer replaced by Ĝ(1 + W Δ_j(s)) with the
+/// realised all-pass Δ_j ([`uncertain_loop_dynamic`] with `closed`), then its characteristic
+/// roots.
+pub fn scenario_robstab_dynamic(
+    s: &Scenario,
+    unc: &[UncertainReal],
+    dynamic: &[UncertainDynamic],
+    opts: &RobStabOptions,
+) -> Result<DynamicRobStab> {
+    let sys = uncertain_loop_dynamic(s, unc, dynamic, None)?;
+    let names: Vec<String> = unc.iter().map(|p| p.name.clone()).collect();
+    let rebuild = |values: &[f64], deltas: &[AllPassDelta]| -> teleop_robust::Result<DelaySs> {
+        let p = perturbed(s, &names, values)
+            .map_err(|e| teleop_robust::RobustError::Invalid(e.to_string()))?;
+        uncertain_loop_dynamic(&p, &[], dynamic, Some(deltas))
+            .map_err(|e| teleop_robust::RobustError::Invalid(e.to_string()))
+    };
+    Ok(robstab_dynamic_with(
+        &sys,
+        unc,
+        dynamic,
+        opts,
+        Some((
+            &rebuild,
+            "scenario rebuilt with the perturbed values and transfers",
+        )),
+    )?)
+}
+
 /// The frequency response of the nominal part (exogenous → outputs) of an LFT loop with
 /// `n` Δ channels at `w` rad/s: the bottom-right block.
 pub fn nominal_block(sys: &DelaySs, n: usize, w: f64) -> Result<Mat<teleop_lti::Complex64>> {
@@ -483,8 +515,14 @@ pub struct Margin {
     pub label: String,
     /// The uncertain parameters of this margin.
     pub params: Vec<UncertainReal>,
-    /// The margin with its bounds, critical frequency, destabilising values and check.
+    /// The dynamic blocks of this margin (empty for real parameters only).
+    pub dynamic: Vec<UncertainDynamic>,
+    /// The margin with its bounds, critical frequency, destabilising values and check (the
+    /// real part of the destabilising perturbation).
     pub result: RobStab,
+    /// The destabilising Δ_j(s) of each dynamic block, in the order of `dynamic` (empty when
+    /// none was found or there is no dynamic block).
+    pub dynamic_delta: Vec<AllPassDelta>,
 }
 
 /// Seed 000 Table IV for a scenario: the margin with uncertainty on each group of the declared
@@ -495,9 +533,14 @@ pub struct MarginTable {
     pub params: Vec<UncertainReal>,
     /// The group of each declared parameter.
     pub groups: Vec<crate::uncertainty::ParamGroup>,
-    /// Margins per group (in the order operator, novice, environment, devices), then `all`.
+    /// The declared dynamic blocks, in the order of [`crate::uncertainty::dynamic_targets`].
+    pub dynamic: Vec<UncertainDynamic>,
+    /// Margins per group (in the order operator, novice, environment, devices, then `dynamic`
+    /// — all dynamic blocks together — when any is declared), then `all` (every parameter and
+    /// block).
     pub group_margins: Vec<Margin>,
-    /// Margins per parameter alone (same order as `params`); empty if not asked for.
+    /// Margins per parameter alone (same order as `params`), then per dynamic block alone;
+    /// empty if not asked for.
     pub single_margins: Vec<Margin>,
 }
 
@@ -506,6 +549,10 @@ impl MarginTable {
     /// (`k_lower` of the margin, [`UncertainReal::percent_at`]); `None` if `param` is not
     /// uncertain in `m`.
     pub fn percent(m: &Margin, param: &str) -> Option<f64> {
+        if let Some(d) = m.dynamic.iter().find(|d| d.name == param) {
+            // a dynamic block: the relative model error 100 k ‖W‖ it tolerates at its peak
+            return Some(100.0 * m.result.k_lower * d.weight_peak());
+        }
         m.params
             .iter()
             .find(|p| p.name == param)
@@ -550,18 +597,21 @@ pub fn margin_table(
     selection: &MarginSelection,
     opts: &RobStabOptions,
 ) -> Result<MarginTable> {
-    use crate::uncertainty::{parameter, uncertain_parameters, ParamGroup};
+    use crate::uncertainty::{parameter, uncertain_dynamics, uncertain_parameters, ParamGroup};
     let params = uncertain_parameters(s).map_err(ModelError::Invalid)?;
-    if params.is_empty() {
+    let dynamic = uncertain_dynamics(s).map_err(ModelError::Invalid)?;
+    if params.is_empty() && dynamic.is_empty() {
         return Err(ModelError::Invalid(
-            "the scenario declares no uncertain parameter ([uncertainty] section)".into(),
+            "the scenario declares no uncertain parameter or dynamic block ([uncertainty] \
+             section)"
+                .into(),
         ));
     }
     let groups: Vec<ParamGroup> = params
         .iter()
         .map(|p| parameter(s.system, &p.name).expect("validated").group)
         .collect();
-    let mut wanted: Vec<(String, Vec<UncertainReal>)> = Vec::new();
+    let mut wanted: Vec<(String, Vec<UncertainReal>, Vec<UncertainDynamic>)> = Vec::new();
     let order = [
         ParamGroup::Operator,
         ParamGroup::Novice,
@@ -581,13 +631,24 @@ pub fn margin_table(
             for g in order {
                 let ps = of_group(g);
                 if !ps.is_empty() {
-                    wanted.push((g.name().to_string(), ps));
+                    wanted.push((g.name().to_string(), ps, Vec::new()));
                 }
             }
-            wanted.push(("all".to_string(), params.clone()));
+            if !dynamic.is_empty() && !params.is_empty() {
+                wanted.push(("dynamic".to_string(), Vec::new(), dynamic.clone()));
+            }
+            wanted.push(("all".to_string(), params.clone(), dynamic.clone()));
         }
         MarginSelection::Group(name) if name == "all" => {
-            wanted.push(("all".to_string(), params.clone()));
+            wanted.push(("all".to_string(), params.clone(), dynamic.clone()));
+        }
+        MarginSelection::Group(name) if name == "dynamic" => {
+            if dynamic.is_empty() {
+                return Err(ModelError::Invalid(
+                    "the scenario declares no dynamic block ([uncertainty.dynamic.<name>])".into(),
+                ));
+            }
+            wanted.push(("dynamic".to_string(), Vec::new(), dynamic.clone()));
         }
         MarginSelection::Group(name) => {
             let g = order
@@ -595,8 +656,8 @@ pub fn margin_table(
                 .find(|g| g.name() == name)
                 .ok_or_else(|| {
                     ModelError::Invalid(format!(
-                        "unknown group {name:?} (expected operator, novice, environment, devices \
-                     or all)"
+                        "unknown group {name:?} (expected operator, novice, environment, devices, \
+                     dynamic or all)"
                     ))
                 })?;
             let ps = of_group(g);
@@ -605,30 +666,47 @@ pub fn margin_table(
                     "no declared uncertain parameter is in the group {name}"
                 )));
             }
-            wanted.push((name.clone(), ps));
+            wanted.push((name.clone(), ps, Vec::new()));
         }
     }
-    let run = |label: String, ps: Vec<UncertainReal>| -> Result<Margin> {
-        let result = scenario_robstab(s, &ps, opts)?;
-        Ok(Margin {
-            label,
-            params: ps,
-            result,
-        })
-    };
+    let run =
+        |label: String, ps: Vec<UncertainReal>, ds: Vec<UncertainDynamic>| -> Result<Margin> {
+            if ds.is_empty() {
+                let result = scenario_robstab(s, &ps, opts)?;
+                return Ok(Margin {
+                    label,
+                    params: ps,
+                    dynamic: ds,
+                    result,
+                    dynamic_delta: Vec::new(),
+                });
+            }
+            let r = scenario_robstab_dynamic(s, &ps, &ds, opts)?;
+            Ok(Margin {
+                label,
+                params: ps,
+                dynamic: ds,
+                result: r.result,
+                dynamic_delta: r.dynamic_delta,
+            })
+        };
     let mut group_margins = Vec::new();
-    for (label, ps) in wanted {
-        group_margins.push(run(label, ps)?);
+    for (label, ps, ds) in wanted {
+        group_margins.push(run(label, ps, ds)?);
     }
     let mut single_margins = Vec::new();
-    if *selection == MarginSelection::Table && params.len() > 1 {
+    if *selection == MarginSelection::Table && params.len() + dynamic.len() > 1 {
         for p in &params {
-            single_margins.push(run(p.name.clone(), vec![p.clone()])?);
+            single_margins.push(run(p.name.clone(), vec![p.clone()], Vec::new())?);
+        }
+        for d in &dynamic {
+            single_margins.push(run(d.name.clone(), Vec::new(), vec![d.clone()])?);
         }
     }
     Ok(MarginTable {
         params,
         groups,
+        dynamic,
         group_margins,
         single_margins,
     })

@@ -449,44 +449,91 @@ pub fn robstab_dynamic_with(
     grid.push(w_inf);
     let is_real_point = |w: f64| w == 0.0 || w >= w_inf;
 
-    // both bounds at every grid point, in parallel
-    let at = |e: &mut Eval, w: f64| -> Result<(f64, Option<(f64, Mat<C64>)>)> {
+    // the lower bound (and its Δ) at every grid point, in parallel
+    let lower_at = |e: &mut Eval, w: f64| -> Result<Option<(f64, Mat<C64>)>> {
         let m = e.m(w)?;
-        let up = upper_of(&m, nr, eps, &upper_s, &opts.mu)?;
         let s = if is_real_point(w) { &all_real } else { &mixed };
-        let lo = lower_bound(m.as_ref(), s, &opts.mu)
+        Ok(lower_bound(m.as_ref(), s, &opts.mu)
             .ok()
-            .and_then(|lb| lb.delta.filter(|_| lb.value > 0.0).map(|d| (lb.value, d)));
-        Ok((up, lo))
+            .and_then(|lb| lb.delta.filter(|_| lb.value > 0.0).map(|d| (lb.value, d))))
     };
-    let vals: Vec<(f64, Option<(f64, Mat<C64>)>)> = grid
+    let upper_at =
+        |e: &mut Eval, w: f64| -> Result<f64> { upper_of(&e.m(w)?, nr, eps, &upper_s, &opts.mu) };
+    let lowers: Vec<Option<(f64, Mat<C64>)>> = grid
         .par_iter()
         .map_init(
             || Eval::new(sys, n),
             |e, &w| -> Result<_> {
                 let e = e.as_mut().map_err(|x| x.clone())?;
-                at(e, w)
+                lower_at(e, w)
             },
         )
         .collect::<Result<Vec<_>>>()?;
     let mut ev = Eval::new(sys, n)?;
-    let mut points: Vec<MuUpperPoint> = grid
-        .iter()
-        .zip(&vals)
-        .map(|(&w, v)| MuUpperPoint { w, upper: v.0 })
-        .collect();
     // the best destabilising Δ of the lower bound: (μ lower, ω, Δ)
     let mut best: Option<(f64, f64, Mat<C64>)> = None;
-    for (&w, v) in grid.iter().zip(&vals) {
-        if let Some((mu, d)) = &v.1 {
+    for (&w, v) in grid.iter().zip(&lowers) {
+        if let Some((mu, d)) = v {
             if best.as_ref().is_none_or(|b| *mu > b.0) {
                 best = Some((*mu, w, d.clone()));
             }
         }
     }
+    // the upper bound by branch and bound: σ̄ of the balanced matrix is a valid, cheap upper
+    // bound at each point; the D,G bound is computed in decreasing order of it, first at the
+    // lower bound's best frequency, and only where it can still raise the maximum (elsewhere
+    // the cheap value, itself a bound below the maximum, is kept)
+    let cheap: Vec<f64> = grid
+        .iter()
+        .map(|&w| -> Result<f64> { Ok(cheap_upper(&ev.m(w)?, nr, eps)) })
+        .collect::<Result<Vec<_>>>()?;
+    let mut uvals = cheap.clone();
+    let mut done = vec![false; grid.len()];
+    let mut best_full = 0.0f64;
+    if let Some((_, w, _)) = &best {
+        if let Some(i) = grid.iter().position(|x| x == w) {
+            uvals[i] = upper_at(&mut ev, *w)?.min(cheap[i]);
+            done[i] = true;
+            best_full = uvals[i];
+        }
+    }
+    let mut order: Vec<usize> = (0..grid.len()).collect();
+    order.sort_by(|&a, &b| cheap[b].total_cmp(&cheap[a]));
+    for chunk in order.chunks(8) {
+        let todo: Vec<usize> = chunk
+            .iter()
+            .copied()
+            .filter(|&i| !done[i] && cheap[i] > best_full)
+            .collect();
+        if todo.is_empty() {
+            if chunk.iter().all(|&i| cheap[i] <= best_full) {
+                break;
+            }
+            continue;
+        }
+        let vals: Vec<f64> = todo
+            .par_iter()
+            .map_init(
+                || Eval::new(sys, n),
+                |e, &i| -> Result<f64> {
+                    let e = e.as_mut().map_err(|x| x.clone())?;
+                    upper_at(e, grid[i])
+                },
+            )
+            .collect::<Result<Vec<_>>>()?;
+        for (&i, v) in todo.iter().zip(vals) {
+            uvals[i] = v.min(cheap[i]);
+            done[i] = true;
+            best_full = best_full.max(uvals[i]);
+        }
+    }
+    let mut points: Vec<MuUpperPoint> = grid
+        .iter()
+        .zip(&uvals)
+        .map(|(&w, &upper)| MuUpperPoint { w, upper })
+        .collect();
     // refine local maxima of the upper bound (finite, positive part of the grid)
     let finite = grid.len() - 1;
-    let uvals: Vec<f64> = vals.iter().map(|v| v.0).collect();
     let top = uvals.iter().cloned().fold(0.0, f64::max);
     if opts.refine_steps > 0 {
         for (k, lo, hi) in crate::mu_freq::local_maxima(&grid[..finite], &uvals[..finite]) {
@@ -494,7 +541,7 @@ pub fn robstab_dynamic_with(
                 continue;
             }
             golden(&mut ev, lo, hi, opts.refine_steps, |e, w| {
-                let (u, l) = at(e, w)?;
+                let (u, l) = (upper_at(e, w)?, lower_at(e, w)?);
                 points.push(MuUpperPoint { w, upper: u });
                 let lv = l.as_ref().map_or(0.0, |x| x.0);
                 if let Some((mu, d)) = l {
@@ -668,8 +715,26 @@ fn upper_of(
     s: &BlockStructure,
     opts: &MuOptions,
 ) -> Result<f64> {
+    Ok(upper_bound(augmented(m, nr, eps).as_ref(), s, opts)?.value)
+}
+
+/// σ̄ of the balanced, regularised matrix: an upper bound of μ with fixed scalings.
+fn cheap_upper(m: &Mat<C64>, nr: usize, eps: f64) -> f64 {
+    augmented(m, nr, eps)
+        .singular_values()
+        .map(|v| v.into_iter().fold(0.0, f64::max))
+        .unwrap_or(f64::INFINITY)
+}
+
+/// M balanced by a positive diagonal similarity (μ is unchanged: every block here is a
+/// scalar, repeated or not, and commutes with diagonal scalings), then regularised.
+/// Balancing keeps the D,G optimisation well conditioned where M is nearly triangular, as at
+/// high frequency where a weight's channel only feeds the others.
+fn augmented(m: &Mat<C64>, nr: usize, eps: f64) -> Mat<C64> {
     let n = m.nrows();
-    let mat = if eps > 0.0 && nr > 0 {
+    let d = osborne(m);
+    let m = &Mat::from_fn(n, n, |i, j| m[(i, j)] * (d[i] / d[j]));
+    if eps > 0.0 && nr > 0 {
         let k = n + nr;
         Mat::from_fn(k, k, |i, j| {
             let (ii, scale) = if i < n { (i, 1.0) } else { (i - n, eps) };
@@ -678,8 +743,35 @@ fn upper_of(
         })
     } else {
         m.clone()
-    };
-    Ok(upper_bound(mat.as_ref(), s, opts)?.value)
+    }
+}
+
+/// Osborne's diagonal balancing of |M_ij| (Osborne 1960, "On pre-conditioning of matrices",
+/// J. ACM 7): positive d_i with Σ_j |M_ij d_i/d_j|² = Σ_j |M_ji d_j/d_i|² off the diagonal,
+/// by cyclic updates d_i ← d_i (col_i / row_i)^{1/4}, d clamped to [10⁻¹⁵, 10¹⁵].
+fn osborne(m: &Mat<C64>) -> Vec<f64> {
+    let n = m.nrows();
+    let mut d = vec![1.0f64; n];
+    for _ in 0..300 {
+        let mut change = 0.0f64;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                col += m[(j, i)].norm_sqr() * (d[j] / d[i]).powi(2);
+                row += m[(i, j)].norm_sqr() * (d[i] / d[j]).powi(2);
+            }
+            if col > 0.0 && row > 0.0 {
+                let f = (col / row).powf(0.25);
+                let new = (d[i] * f).clamp(1e-15, 1e15);
+                change = change.max((new / d[i]).ln().abs());
+                d[i] = new;
+            }
+        }
+        if change < 1e-9 {
+            break;
+        }
+    }
+    d
 }
 
 /// σ_min(I − M Δ) / max(1, σ̄(M Δ)).
