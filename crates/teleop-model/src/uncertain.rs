@@ -711,3 +711,224 @@ pub fn margin_table(
         single_margins,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    //! The dynamic blocks' pull-out against rebuilding the loop with the block's transfer
+    //! replaced by Ĝ(1 + W Δ) as a transfer function, from the model's own law, novice,
+    //! operator and environment blocks (not this module's builder).
+    use super::*;
+    use crate::closed_loop::{
+        environment_block, operator_block, CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS,
+    };
+    use crate::human::law::{gain_block as law_gain, novice_block};
+    use crate::uncertainty::uncertain_dynamics;
+    use teleop_lti::{Complex64 as C, Tf};
+    use teleop_robust::dynamic::{close_dynamic, constant_weight, shelf_weight};
+
+    fn pfpf(file: &str) -> Scenario {
+        Scenario::parse(&std::fs::read_to_string(format!(
+            "{}/../../examples/{file}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap())
+        .unwrap()
+    }
+
+    /// 1 + W Δ as a transfer function.
+    fn one_plus(w: &Tf, d: &AllPassDelta) -> Tf {
+        Tf::continuous(&[1.0], &[1.0])
+            .unwrap()
+            .parallel(&w.series(&d.tf().unwrap()).unwrap())
+            .unwrap()
+    }
+
+    fn tf_block(t: &Tf, input: &str, output: &str) -> Ss {
+        t.to_ss()
+            .unwrap()
+            .with_input_names(&[input])
+            .unwrap()
+            .with_output_names(&[output])
+            .unwrap()
+    }
+
+    /// The human loop with the novice's G_n and/or the environment's Z_e replaced by
+    /// transfers times (1 + W Δ).
+    fn human_rebuilt(
+        s: &Scenario,
+        novice: Option<(&Tf, &AllPassDelta)>,
+        env: Option<(&Tf, &AllPassDelta)>,
+    ) -> DelaySs {
+        let gains = s.gains.unwrap().to_gains();
+        let n = s.novice.unwrap();
+        let mut ic = DelayInterconnect::new();
+        ic.add(&operator_force_law(&gains).unwrap());
+        ic.add(&novice_law(&gains).unwrap());
+        add_forward_channel(&mut ic, s.channel.delay).unwrap();
+        add_backward_channel(&mut ic, s.channel.delay).unwrap();
+        match novice {
+            None => {
+                ic.add(&novice_block(&n).unwrap());
+            }
+            Some((w, d)) => {
+                // X_n = G_n (1 + WΔ) X_ν with X_ν = ẋ_ν / s; V_n = s X_n
+                let g = Tf::continuous(&[n.b_n, n.k_n], &[n.m_n, n.b_n, n.k_n])
+                    .unwrap()
+                    .series(&one_plus(w, d))
+                    .unwrap();
+                let integ = Tf::continuous(&[1.0], &[1.0, 0.0]).unwrap();
+                ic.add(&tf_block(&g.series(&integ).unwrap(), "xdot_nu", "x_n"));
+                ic.add(&tf_block(&g, "xdot_nu", "v_n"));
+                ic.add(&tf_block(&integ, "xdot_nu", "x_nu"));
+            }
+        }
+        ic.add(&operator_block(&s.operator.unwrap()).unwrap());
+        let e = s.environment.unwrap();
+        match env {
+            None => {
+                ic.add(&environment_block(&e).unwrap());
+            }
+            Some((w, d)) => {
+                // f_n = −(1 + WΔ)(k_e x_n + b_e v_n)
+                ic.add(&law_gain("env_y0", &[("x_n", e.k_e), ("v_n", e.b_e)]).unwrap());
+                ic.add(&tf_block(&one_plus(w, d), "env_y0", "env_y"));
+                ic.sum("f_n", &["-env_y"]).unwrap();
+            }
+        }
+        ic.build(&CLOSED_LOOP_INPUTS, &CLOSED_LOOP_OUTPUTS).unwrap()
+    }
+
+    fn max_rel(a: &DelaySs, b: &DelaySs) -> f64 {
+        let mut worst = 0.0f64;
+        for s in [
+            C::new(0.0, 0.05),
+            C::new(0.0, 1.1),
+            C::new(0.0, 7.0),
+            C::new(0.0, 300.0),
+            C::new(0.4, 2.0),
+            C::new(-0.3, 0.7),
+        ] {
+            let (ga, gb) = (a.eval(s).unwrap(), b.eval(s).unwrap());
+            for i in 0..ga.nrows() {
+                for j in 0..ga.ncols() {
+                    let d = (ga[(i, j)] - gb[(i, j)]).norm() / gb[(i, j)].norm().max(1e-3);
+                    worst = worst.max(d);
+                }
+            }
+        }
+        worst
+    }
+
+    fn sorted_poles(sys: &DelaySs) -> Vec<C> {
+        assert_eq!(sys.ndelays(), 0);
+        let mut p = sys.inner().poles().unwrap();
+        p.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        p
+    }
+
+    #[test]
+    fn closing_a_dynamic_delta_is_replacing_the_transfer() {
+        let d_env = AllPassDelta::matching(C::from_polar(0.8, -2.0), 1.1).unwrap();
+        let d_nov = AllPassDelta::matching(C::from_polar(0.6, 1.2), 4.0).unwrap();
+        let w_env = constant_weight(0.5).unwrap();
+        let w_nov = shelf_weight(0.1, 0.4, [1.0, 4.0]).unwrap();
+        for file in ["human_pfpf.toml", "human_pfpf_delay.toml"] {
+            let s = pfpf(file);
+            let env = UncertainDynamic::new("env", "environment", w_env.clone()).unwrap();
+            let nov = UncertainDynamic::new("nov", "novice", w_nov.clone())
+                .unwrap()
+                .with_repeat(2);
+            // environment alone: responses and (delay-free) poles
+            let lft = uncertain_loop_dynamic(&s, &[], std::slice::from_ref(&env), None).unwrap();
+            assert_eq!(lft.input_names()[0], "w_env");
+            let closed = close_dynamic(&lft, &[], &[(&env, d_env)]).unwrap();
+            let inside = uncertain_loop_dynamic(&s, &[], &[env.clone()], Some(&[d_env])).unwrap();
+            let rebuilt = human_rebuilt(&s, None, Some((&w_env, &d_env)));
+            assert!(max_rel(&closed, &rebuilt) < 1e-9, "{file}: {}", max_rel(&closed, &rebuilt));
+            assert!(max_rel(&inside, &rebuilt) < 1e-9, "{file}");
+            if closed.ndelays() == 0 {
+                let (a, b) = (sorted_poles(&closed), sorted_poles(&rebuilt));
+                assert_eq!(a.len(), b.len());
+                for (x, y) in a.iter().zip(&b) {
+                    assert!((x - y).norm() < 1e-9 * y.norm().max(1.0), "{x} vs {y}");
+                }
+            }
+            // both blocks: responses, and the rightmost characteristic root
+            let both = [nov.clone(), env.clone()];
+            let lft = uncertain_loop_dynamic(&s, &[], &both, None).unwrap();
+            assert_eq!(lft.input_names()[..3], ["w_nov_1", "w_nov_2", "w_env"]);
+            let closed = close_dynamic(&lft, &[], &[(&nov, d_nov), (&env, d_env)]).unwrap();
+            let rebuilt = human_rebuilt(&s, Some((&w_nov, &d_nov)), Some((&w_env, &d_env)));
+            assert!(max_rel(&closed, &rebuilt) < 1e-9, "{file}: {}", max_rel(&closed, &rebuilt));
+            let opts = teleop_lti::dde::SpectrumOptions::default();
+            // (the rebuilt realisation is not minimal: its separate integrators for x_ν and
+            // x_n add a hidden mode at s = 0, so compare the LFT's rightmost root with the
+            // nearest of the rebuilt loop's roots)
+            let ra = closed.loop_spectrum(&opts).unwrap().rightmost().unwrap().s;
+            let near = rebuilt
+                .loop_spectrum(&opts)
+                .unwrap()
+                .roots
+                .iter()
+                .map(|r| (r.s - ra).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(near < 1e-8 * ra.norm().max(1.0), "{ra}: {near}");
+        }
+    }
+
+    #[test]
+    fn the_dynamic_lft_at_zero_is_the_nominal_loop_for_every_target() {
+        let cases = [
+            ("human_pfpf_delay.toml", ["operator", "novice", "environment"].as_slice()),
+            ("robot_peb_delay.toml", ["slave", "environment"].as_slice()),
+            ("robot_dfr.toml", ["slave", "environment"].as_slice()),
+        ];
+        for (file, targets) in cases {
+            let s = pfpf(file);
+            let blocks: Vec<UncertainDynamic> = targets
+                .iter()
+                .map(|t| {
+                    let r = crate::uncertainty::dynamic_target(s.system, t).unwrap().repeat;
+                    UncertainDynamic::new(&format!("d_{t}"), t, constant_weight(0.3).unwrap())
+                        .unwrap()
+                        .with_repeat(r)
+                })
+                .collect();
+            let lft = uncertain_loop_dynamic(&s, &[], &blocks, None).unwrap();
+            let k: usize = blocks.iter().map(|b| b.repeat).sum();
+            let nominal = scenario_closed_loop(&s).unwrap().unwrap();
+            let zero: Vec<AllPassDelta> = blocks
+                .iter()
+                .map(|_| AllPassDelta::matching(C::new(0.0, 0.0), 1.0).unwrap())
+                .collect();
+            let inside = uncertain_loop_dynamic(&s, &[], &blocks, Some(&zero)).unwrap();
+            for w in [0.01, 0.7, 3.0, 40.0] {
+                let g = nominal_block(&lft, k, w).unwrap();
+                let want = nominal.eval(C::new(0.0, w)).unwrap();
+                let got = inside.eval(C::new(0.0, w)).unwrap();
+                for i in 0..want.nrows() {
+                    for j in 0..want.ncols() {
+                        let tol = 1e-9 * want[(i, j)].norm().max(1e-6);
+                        assert!((g[(i, j)] - want[(i, j)]).norm() < tol, "{file} {w}");
+                        assert!((got[(i, j)] - want[(i, j)]).norm() < tol, "{file} {w}");
+                    }
+                }
+            }
+            // a perturbation changes the loop (the block is wired in)
+            let pert: Vec<AllPassDelta> = blocks
+                .iter()
+                .map(|_| AllPassDelta::matching(C::from_polar(0.9, -1.0), 2.0).unwrap())
+                .collect();
+            let p = uncertain_loop_dynamic(&s, &[], &blocks, Some(&pert)).unwrap();
+            let closed = close_dynamic(
+                &lft,
+                &[],
+                &blocks.iter().zip(pert.iter().copied()).collect::<Vec<_>>(),
+            )
+            .unwrap();
+            assert!(max_rel(&closed, &p) < 1e-9, "{file}");
+            assert!(max_rel(&p, &nominal) > 1e-3, "{file}: the blocks do nothing");
+        }
+        let _ = uncertain_dynamics;
+    }
+}
