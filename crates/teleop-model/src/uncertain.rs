@@ -727,11 +727,13 @@ mod tests {
     use teleop_robust::dynamic::{close_dynamic, constant_weight, shelf_weight};
 
     fn pfpf(file: &str) -> Scenario {
-        Scenario::parse(&std::fs::read_to_string(format!(
-            "{}/../../examples/{file}",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap())
+        Scenario::parse(
+            &std::fs::read_to_string(format!(
+                "{}/../../examples/{file}",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .unwrap(),
+        )
         .unwrap()
     }
 
@@ -844,7 +846,11 @@ mod tests {
             let closed = close_dynamic(&lft, &[], &[(&env, d_env)]).unwrap();
             let inside = uncertain_loop_dynamic(&s, &[], &[env.clone()], Some(&[d_env])).unwrap();
             let rebuilt = human_rebuilt(&s, None, Some((&w_env, &d_env)));
-            assert!(max_rel(&closed, &rebuilt) < 1e-9, "{file}: {}", max_rel(&closed, &rebuilt));
+            assert!(
+                max_rel(&closed, &rebuilt) < 1e-9,
+                "{file}: {}",
+                max_rel(&closed, &rebuilt)
+            );
             assert!(max_rel(&inside, &rebuilt) < 1e-9, "{file}");
             if closed.ndelays() == 0 {
                 let (a, b) = (sorted_poles(&closed), sorted_poles(&rebuilt));
@@ -859,7 +865,11 @@ mod tests {
             assert_eq!(lft.input_names()[..3], ["w_nov_1", "w_nov_2", "w_env"]);
             let closed = close_dynamic(&lft, &[], &[(&nov, d_nov), (&env, d_env)]).unwrap();
             let rebuilt = human_rebuilt(&s, Some((&w_nov, &d_nov)), Some((&w_env, &d_env)));
-            assert!(max_rel(&closed, &rebuilt) < 1e-9, "{file}: {}", max_rel(&closed, &rebuilt));
+            assert!(
+                max_rel(&closed, &rebuilt) < 1e-9,
+                "{file}: {}",
+                max_rel(&closed, &rebuilt)
+            );
             let opts = teleop_lti::dde::SpectrumOptions::default();
             // (the rebuilt realisation is not minimal: its separate integrators for x_ν and
             // x_n add a hidden mode at s = 0, so compare the LFT's rightmost root with the
@@ -879,7 +889,10 @@ mod tests {
     #[test]
     fn the_dynamic_lft_at_zero_is_the_nominal_loop_for_every_target() {
         let cases = [
-            ("human_pfpf_delay.toml", ["operator", "novice", "environment"].as_slice()),
+            (
+                "human_pfpf_delay.toml",
+                ["operator", "novice", "environment"].as_slice(),
+            ),
             ("robot_peb_delay.toml", ["slave", "environment"].as_slice()),
             ("robot_dfr.toml", ["slave", "environment"].as_slice()),
         ];
@@ -888,7 +901,9 @@ mod tests {
             let blocks: Vec<UncertainDynamic> = targets
                 .iter()
                 .map(|t| {
-                    let r = crate::uncertainty::dynamic_target(s.system, t).unwrap().repeat;
+                    let r = crate::uncertainty::dynamic_target(s.system, t)
+                        .unwrap()
+                        .repeat;
                     UncertainDynamic::new(&format!("d_{t}"), t, constant_weight(0.3).unwrap())
                         .unwrap()
                         .with_repeat(r)
@@ -927,7 +942,10 @@ mod tests {
             )
             .unwrap();
             assert!(max_rel(&closed, &p) < 1e-9, "{file}");
-            assert!(max_rel(&p, &nominal) > 1e-3, "{file}: the blocks do nothing");
+            assert!(
+                max_rel(&p, &nominal) > 1e-3,
+                "{file}: the blocks do nothing"
+            );
         }
         let _ = uncertain_dynamics;
     }
