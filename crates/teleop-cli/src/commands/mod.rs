@@ -12,4 +12,5 @@ pub mod qc;
 pub mod qc_experiment;
 pub mod register;
 pub mod robust;
+pub mod robust_dynamic;
 pub mod simulate;

@@ -23,8 +23,9 @@ pub struct RobustArgs {
     /// Print JSON instead of text
     #[arg(long)]
     pub json: bool,
-    /// Only the margin with uncertainty on this group: operator, novice, environment, devices
-    /// or all (default: every group, all, and each parameter alone: a Table IV)
+    /// Only the margin with uncertainty on this group: operator, novice, environment, devices,
+    /// dynamic (the [uncertainty.dynamic.*] blocks) or all (default: every group, all, and each
+    /// parameter and dynamic block alone: a Table IV)
     #[arg(long, value_name = "GROUP")]
     pub group: Option<String>,
     /// Number of log-spaced frequencies of the μ sweep between the scenario's w_min and w_max
@@ -130,6 +131,7 @@ fn margin_json(m: &Margin) -> Value {
         "verification": verification,
         "frequencies": r.points.len(),
         "acceptable_percent": m.params.iter().map(|p| (p.name.clone(), fnum(p.percent_at(r.k_lower)))).collect::<Map<_, _>>(),
+        "dynamic": crate::commands::robust_dynamic::margin_dynamic_json(m),
     })
 }
 
@@ -249,6 +251,7 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
             }
             rows.push(row);
         }
+        rows.extend(crate::commands::robust_dynamic::table_iv_rows(t, pct));
         text.push_str(&table(&headers, &rows));
         if let Some((capped, raw)) = t.average_all() {
             text.push_str(&format!(
@@ -274,6 +277,7 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
             verified_text(m)
         ));
     }
+    text.push_str(&crate::commands::robust_dynamic::dynamic_text(t));
     text.push_str(&format!(
         "mu upper bound: mixed D,G scalings with complex regularisation eps = {}; {} grid \
          frequencies plus w = 0, natural frequencies, w -> inf proxies, refinement\n",
@@ -295,6 +299,7 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
         "margins": t.group_margins.iter().map(margin_json).collect::<Vec<_>>(),
         "single": t.single_margins.iter().map(margin_json).collect::<Vec<_>>(),
         "average_all_percent": t.average_all().map(|x| json!({"capped": x.0, "uncapped": x.1})),
+        "dynamic": crate::commands::robust_dynamic::declared_json(t),
         "regularisation": opts.regularisation,
         "grid_points": opts.grid.len(),
     });
@@ -326,12 +331,21 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
     let selection = match args.group.as_deref() {
         None => MarginSelection::Table,
         Some(g) => {
-            if !["operator", "novice", "environment", "devices", "all"].contains(&g) {
+            if ![
+                "operator",
+                "novice",
+                "environment",
+                "devices",
+                "dynamic",
+                "all",
+            ]
+            .contains(&g)
+            {
                 return Err(InputError::new(
                     "--group",
                     format!(
-                        "unknown group {g:?} (expected operator, novice, environment, devices \
-                         or all)"
+                        "unknown group {g:?} (expected operator, novice, environment, devices, \
+                         dynamic or all)"
                     ),
                 )
                 .into());
