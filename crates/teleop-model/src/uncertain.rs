@@ -40,7 +40,9 @@ use crate::scenario::{Scenario, SystemKind};
 use crate::uncertainty::{nominal_value, set_value};
 use teleop_lti::{DelayInterconnect, DelaySs, Mat, Ss, TimeDomain};
 use teleop_robust::uncertain::divide_block;
-use teleop_robust::{robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic};
+use teleop_robust::{
+    robstab_dynamic_with, AllPassDelta, DynamicKind, DynamicRobStab, UncertainDynamic,
+};
 use teleop_robust::{robstab_with, RobStab, RobStabOptions, UncertainReal};
 
 /// Builder of a diagram in which parameters may be uncertain.
@@ -68,30 +70,60 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// The dynamic block on `target`, if declared: its Δ input names (`w_…`) after adding the
-    /// weights `z_i = W · signals[i]` and, when the block is closed, `w_i = Δ(s) z_i`.
-    fn dynamic_on(&mut self, target: &str, signals: &[&str]) -> Result<Option<Vec<String>>> {
+    /// Wire the dynamic block on `target`, if one is declared, between the nominal signals
+    /// `nominal[i]` (ŷ_i) and the perturbed ones `perturbed[i]` (y_i); without a block
+    /// y_i = ŷ_i. `inputs[i]` (u_i) are the transfer's inputs, needed by the additive kind.
+    /// With `self.closed` the block is closed inside by `w_i = Δ(s) z_i`.
+    fn perturb(
+        &mut self,
+        target: &str,
+        nominal: &[&str],
+        perturbed: &[&str],
+        inputs: Option<&[&str]>,
+    ) -> Result<()> {
         let Some(i) = self.dynamic.iter().position(|d| d.on == target) else {
-            return Ok(None);
+            for (y0, y) in nominal.iter().zip(perturbed) {
+                self.sum(y, &[&format!("+{y0}")])?;
+            }
+            return Ok(());
         };
         let d = &self.dynamic[i];
-        if d.repeat != signals.len() {
+        if d.repeat != nominal.len() {
             return Err(ModelError::Invalid(format!(
                 "the dynamic block {} on {target} acts on {} channels, the model has {}",
                 d.name,
                 d.repeat,
-                signals.len()
+                nominal.len()
             )));
         }
         self.used_dynamic.push(d.name.clone());
         let (ws, zs) = (d.w_names(), d.z_names());
-        for ((sig, w), z) in signals.iter().zip(&ws).zip(&zs) {
-            self.ic.add(&d.weight_block(sig, z)?);
+        for (k, (w, z)) in ws.iter().zip(&zs).enumerate() {
+            let (y0, y) = (nominal[k], perturbed[k]);
+            match d.kind {
+                DynamicKind::Multiplicative => {
+                    self.ic.add(&d.weight_block(y0, z)?);
+                    self.sum(y, &[&format!("+{y0}"), &format!("+{w}")])?;
+                }
+                DynamicKind::InverseMultiplicative => {
+                    self.sum(y, &[&format!("+{y0}"), &format!("-{w}")])?;
+                    self.ic.add(&d.weight_block(y, z)?);
+                }
+                DynamicKind::Additive => {
+                    let u = inputs.map(|u| u[k]).ok_or_else(|| {
+                        ModelError::Invalid(format!(
+                            "additive uncertainty is not supported on {target}"
+                        ))
+                    })?;
+                    self.ic.add(&d.weight_block(u, z)?);
+                    self.sum(y, &[&format!("+{y0}"), &format!("+{w}")])?;
+                }
+            }
             if let Some(c) = self.closed {
                 self.ic.add(&c[i].block(z, w)?);
             }
         }
-        Ok(Some(ws))
+        Ok(())
     }
 
     fn nominal(&self, name: &str) -> Result<f64> {
@@ -277,18 +309,20 @@ fn human_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
     b.gain("b_n", "nov_ev", "nov_fb")?;
     b.sum("nov_f", &["+nov_fk", "+nov_fb"])?;
     b.divide(&["m_n"], "nov_f", "nov_acc")?;
-    if let Some(w) = b.dynamic_on("novice", &[xn, vn])? {
-        b.sum("x_n", &["+nov_x", &format!("+{}", w[0])])?;
-        b.sum("v_n", &["+nov_v", &format!("+{}", w[1])])?;
+    if nov_dyn {
+        b.perturb(
+            "novice",
+            &[xn, vn],
+            &["x_n", "v_n"],
+            Some(&["x_nu", "xdot_nu"]),
+        )?;
     }
     // environment, eq. (2); a dynamic block: f_n = −(Ẑ_e v_n + w), z = W Ẑ_e v_n
     b.gain("k_e", "x_n", "env_fk")?;
     b.gain("b_e", "v_n", "env_fb")?;
     b.sum("env_f", &["+env_fk", "+env_fb"])?;
-    match b.dynamic_on("environment", &["env_f"])? {
-        Some(w) => b.sum("f_n", &["-env_f", &format!("-{}", w[0])])?,
-        None => b.sum("f_n", &["-env_f"])?,
-    }
+    b.perturb("environment", &["env_f"], &["env_fp"], Some(&["v_n"]))?;
+    b.sum("f_n", &["-env_fp"])?;
     // operator, eqs (3)-(6); a dynamic block: the body is driven by (1 + WΔ)(f_h + f_o)
     b.integ("v_o", "x_o")?;
     b.integ("op_acc", "v_o")?;
@@ -300,10 +334,8 @@ fn human_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
     b.sum("f_o", &["-op_f1", "-op_f2", "+op_fa"])?;
     b.gain("b_o", "v_o", "op_fb")?;
     b.sum("op_in", &["+f_h", "+f_o"])?;
-    match b.dynamic_on("operator", &["op_in"])? {
-        Some(w) => b.sum("op_f", &["+op_in", &format!("+{}", w[0]), "-op_fb"])?,
-        None => b.sum("op_f", &["+op_in", "-op_fb"])?,
-    }
+    b.perturb("operator", &["op_in"], &["op_inp"], None)?;
+    b.sum("op_f", &["+op_inp", "-op_fb"])?;
     b.divide(&["m_o"], "op_f", "op_acc")?;
     b.build(
         &crate::closed_loop::CLOSED_LOOP_INPUTS,
@@ -346,10 +378,7 @@ fn robot_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
             // environment force Ẑ_e v_s (+ w of a dynamic block), force on the slave device
             // (× (1 + WΔ) with a dynamic block on the slave)
             b.sum("s_fenv0", &["+s_fbe", "+s_fke"])?;
-            match b.dynamic_on("environment", &["s_fenv0"])? {
-                Some(w) => b.sum("s_fenv", &["+s_fenv0", &format!("+{}", w[0])])?,
-                None => b.sum("s_fenv", &["+s_fenv0"])?,
-            }
+            b.perturb("environment", &["s_fenv0"], &["s_fenv"], Some(&["v_s"]))?;
             b.sum("s_in", &["+u_s", "+f_e_star", "-s_fenv"])?;
             slave_device(&mut b)?;
             b.add(&gain_block(
@@ -383,10 +412,8 @@ fn robot_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
                 .ok_or_else(|| ModelError::Invalid("DFR needs [force_reflection]".into()))?;
             let np = f.n_p;
             b.sum("s_fenv0", &["+s_fbe", "+s_fke"])?;
-            match b.dynamic_on("environment", &["s_fenv0"])? {
-                Some(w) => b.sum("f_e", &["+s_fenv0", &format!("+{}", w[0]), "-f_e_star"])?,
-                None => b.sum("f_e", &["+s_fenv0", "-f_e_star"])?,
-            }
+            b.perturb("environment", &["s_fenv0"], &["s_fenv"], Some(&["v_s"]))?;
+            b.sum("f_e", &["+s_fenv", "-f_e_star"])?;
             b.sum("s_in", &["+u_s", "-f_e"])?;
             slave_device(&mut b)?;
             b.add(&gain_block(&[("f_e_d", -f.k_f)], "u_m", c)?);
@@ -417,10 +444,8 @@ fn robot_loop<'a>(s: &'a Scenario, mut b: Builder<'a>) -> Result<DelaySs> {
 /// The net force on the slave device: `s_f = s_in (+ w) − b_s v_s`, with a dynamic block on
 /// the slave making P_s (1 + WΔ) (input multiplicative, z = W s_in).
 fn slave_device(b: &mut Builder<'_>) -> Result<()> {
-    match b.dynamic_on("slave", &["s_in"])? {
-        Some(w) => b.sum("s_f", &["+s_in", &format!("+{}", w[0]), "-s_fbs"]),
-        None => b.sum("s_f", &["+s_in", "-s_fbs"]),
-    }
+    b.perturb("slave", &["s_in"], &["s_inp"], None)?;
+    b.sum("s_f", &["+s_inp", "-s_fbs"])
 }
 
 /// The scenario with the parameters `names` set to `values`.
@@ -756,11 +781,40 @@ mod tests {
 
     /// The human loop with the novice's G_n and/or the environment's Z_e replaced by
     /// transfers times (1 + W Δ).
-    fn human_rebuilt(
-        s: &Scenario,
-        novice: Option<(&Tf, &AllPassDelta)>,
-        env: Option<(&Tf, &AllPassDelta)>,
-    ) -> DelaySs {
+    /// 1/(1 + W Δ).
+    fn inv_one_plus(w: &Tf, d: &AllPassDelta) -> Tf {
+        let t = one_plus(w, d);
+        Tf::new(t.den().clone(), t.num().clone(), t.domain()).unwrap()
+    }
+
+    fn wd(w: &Tf, d: &AllPassDelta) -> Tf {
+        w.series(&d.tf().unwrap()).unwrap()
+    }
+
+    /// The perturbed G_n and the (A, B) of f_n = −(A · Ẑ_e v_n + B · v_n) for a kind.
+    fn replaced(
+        kind: DynamicKind,
+        gn: &Tf,
+        (wn, dn): (&Tf, &AllPassDelta),
+        (we, de): (&Tf, &AllPassDelta),
+    ) -> (Tf, (Tf, Option<Tf>)) {
+        let one = Tf::continuous(&[1.0], &[1.0]).unwrap();
+        match kind {
+            DynamicKind::Multiplicative => (
+                gn.series(&one_plus(wn, dn)).unwrap(),
+                (one_plus(we, de), None),
+            ),
+            DynamicKind::InverseMultiplicative => (
+                gn.series(&inv_one_plus(wn, dn)).unwrap(),
+                (inv_one_plus(we, de), None),
+            ),
+            DynamicKind::Additive => (gn.parallel(&wd(wn, dn)).unwrap(), (one, Some(wd(we, de)))),
+        }
+    }
+
+    /// The human loop with the novice's G_n replaced by `novice` and f_n = −(A · Ẑ_e v_n + B ·
+    /// v_n) for `env = (A, B)`.
+    fn human_rebuilt(s: &Scenario, novice: Option<&Tf>, env: Option<&(Tf, Option<Tf>)>) -> DelaySs {
         let gains = s.gains.unwrap().to_gains();
         let n = s.novice.unwrap();
         let mut ic = DelayInterconnect::new();
@@ -772,12 +826,8 @@ mod tests {
             None => {
                 ic.add(&novice_block(&n).unwrap());
             }
-            Some((w, d)) => {
-                // X_n = G_n (1 + WΔ) X_ν with X_ν = ẋ_ν / s; V_n = s X_n
-                let g = Tf::continuous(&[n.b_n, n.k_n], &[n.m_n, n.b_n, n.k_n])
-                    .unwrap()
-                    .series(&one_plus(w, d))
-                    .unwrap();
+            Some(g) => {
+                // X_n = G X_ν with X_ν = ẋ_ν / s; V_n = s X_n
                 let integ = Tf::continuous(&[1.0], &[1.0, 0.0]).unwrap();
                 ic.add(&tf_block(&g.series(&integ).unwrap(), "xdot_nu", "x_n"));
                 ic.add(&tf_block(&g, "xdot_nu", "v_n"));
@@ -790,11 +840,18 @@ mod tests {
             None => {
                 ic.add(&environment_block(&e).unwrap());
             }
-            Some((w, d)) => {
-                // f_n = −(1 + WΔ)(k_e x_n + b_e v_n)
+            Some((a, b)) => {
                 ic.add(&law_gain("env_y0", &[("x_n", e.k_e), ("v_n", e.b_e)]).unwrap());
-                ic.add(&tf_block(&one_plus(w, d), "env_y0", "env_y"));
-                ic.sum("f_n", &["-env_y"]).unwrap();
+                ic.add(&tf_block(a, "env_y0", "env_y"));
+                match b {
+                    Some(b) => {
+                        ic.add(&tf_block(b, "v_n", "env_add"));
+                        ic.sum("f_n", &["-env_y", "-env_add"]).unwrap();
+                    }
+                    None => {
+                        ic.sum("f_n", &["-env_y"]).unwrap();
+                    }
+                }
             }
         }
         ic.build(&CLOSED_LOOP_INPUTS, &CLOSED_LOOP_OUTPUTS).unwrap()
@@ -834,29 +891,51 @@ mod tests {
         let d_nov = AllPassDelta::matching(C::from_polar(0.6, 1.2), 4.0).unwrap();
         let w_env = constant_weight(0.5).unwrap();
         let w_nov = shelf_weight(0.1, 0.4, [1.0, 4.0]).unwrap();
-        for file in ["human_pfpf.toml", "human_pfpf_delay.toml"] {
+        let kinds = [
+            DynamicKind::Multiplicative,
+            DynamicKind::InverseMultiplicative,
+            DynamicKind::Additive,
+        ];
+        for (file, kind) in [
+            ("human_pfpf.toml", kinds[0]),
+            ("human_pfpf_delay.toml", kinds[0]),
+            ("human_pfpf_delay.toml", kinds[1]),
+            // (additive on the novice with a biproper weight feeds ẋ_ν straight into v_n: with
+            // a delay the loop is then of neutral type, and its spectrum is refused)
+            ("human_pfpf.toml", kinds[2]),
+        ] {
             let s = pfpf(file);
-            let env = UncertainDynamic::new("env", "environment", w_env.clone()).unwrap();
+            let n = s.novice.unwrap();
+            let gn = Tf::continuous(&[n.b_n, n.k_n], &[n.m_n, n.b_n, n.k_n]).unwrap();
+            let (g_rep, e_rep) = replaced(kind, &gn, (&w_nov, &d_nov), (&w_env, &d_env));
+            let env = UncertainDynamic::new("env", "environment", w_env.clone())
+                .unwrap()
+                .with_kind(kind);
             let nov = UncertainDynamic::new("nov", "novice", w_nov.clone())
                 .unwrap()
-                .with_repeat(2);
+                .with_repeat(2)
+                .with_kind(kind);
             // environment alone: responses and (delay-free) poles
             let lft = uncertain_loop_dynamic(&s, &[], std::slice::from_ref(&env), None).unwrap();
             assert_eq!(lft.input_names()[0], "w_env");
             let closed = close_dynamic(&lft, &[], &[(&env, d_env)]).unwrap();
             let inside = uncertain_loop_dynamic(&s, &[], &[env.clone()], Some(&[d_env])).unwrap();
-            let rebuilt = human_rebuilt(&s, None, Some((&w_env, &d_env)));
+            let rebuilt = human_rebuilt(&s, None, Some(&e_rep));
+            let tag = format!("{file} {kind:?}");
             assert!(
                 max_rel(&closed, &rebuilt) < 1e-9,
-                "{file}: {}",
+                "{tag}: {}",
                 max_rel(&closed, &rebuilt)
             );
-            assert!(max_rel(&inside, &rebuilt) < 1e-9, "{file}");
+            assert!(max_rel(&inside, &rebuilt) < 1e-9, "{tag}");
             if closed.ndelays() == 0 {
                 let (a, b) = (sorted_poles(&closed), sorted_poles(&rebuilt));
-                assert_eq!(a.len(), b.len());
+                assert_eq!(a.len(), b.len(), "{tag}");
                 for (x, y) in a.iter().zip(&b) {
-                    assert!((x - y).norm() < 1e-9 * y.norm().max(1.0), "{x} vs {y}");
+                    assert!(
+                        (x - y).norm() < 1e-9 * y.norm().max(1.0),
+                        "{tag}: {x} vs {y}"
+                    );
                 }
             }
             // both blocks: responses, and the rightmost characteristic root
@@ -864,10 +943,10 @@ mod tests {
             let lft = uncertain_loop_dynamic(&s, &[], &both, None).unwrap();
             assert_eq!(lft.input_names()[..3], ["w_nov_1", "w_nov_2", "w_env"]);
             let closed = close_dynamic(&lft, &[], &[(&nov, d_nov), (&env, d_env)]).unwrap();
-            let rebuilt = human_rebuilt(&s, Some((&w_nov, &d_nov)), Some((&w_env, &d_env)));
+            let rebuilt = human_rebuilt(&s, Some(&g_rep), Some(&e_rep));
             assert!(
                 max_rel(&closed, &rebuilt) < 1e-9,
-                "{file}: {}",
+                "{tag}: {}",
                 max_rel(&closed, &rebuilt)
             );
             let opts = teleop_lti::dde::SpectrumOptions::default();
@@ -882,7 +961,7 @@ mod tests {
                 .iter()
                 .map(|r| (r.s - ra).norm())
                 .fold(f64::INFINITY, f64::min);
-            assert!(near < 1e-8 * ra.norm().max(1.0), "{ra}: {near}");
+            assert!(near < 1e-8 * ra.norm().max(1.0), "{tag} {ra}: {near}");
         }
     }
 
@@ -904,9 +983,16 @@ mod tests {
                     let r = crate::uncertainty::dynamic_target(s.system, t)
                         .unwrap()
                         .repeat;
+                    let tgt = crate::uncertainty::dynamic_target(s.system, t).unwrap();
+                    let kind = if tgt.additive {
+                        DynamicKind::Additive
+                    } else {
+                        DynamicKind::InverseMultiplicative
+                    };
                     UncertainDynamic::new(&format!("d_{t}"), t, constant_weight(0.3).unwrap())
                         .unwrap()
                         .with_repeat(r)
+                        .with_kind(kind)
                 })
                 .collect();
             let lft = uncertain_loop_dynamic(&s, &[], &blocks, None).unwrap();

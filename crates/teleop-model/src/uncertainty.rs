@@ -32,7 +32,8 @@
 //! parameter of the system kind; both or neither of `percent` and `range`; a percent that is
 //! not finite and > 0; a nominal value 0 with a percent; a range that is not finite or does not
 //! contain the nominal value strictly inside; for a dynamic block, an `on` that is not a target
-//! of the system kind or is taken by another block, a `kind` other than `multiplicative`, a
+//! of the system kind or is taken by another block, an unknown `kind` (or `additive` where
+//! the target has no input signal for it), a
 //! block name that is not `[A-Za-z0-9_]+` or is a parameter's name, and a weight that is not
 //! exactly one of the three forms, not finite, improper, unstable or zero.
 
@@ -42,7 +43,7 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use teleop_lti::Tf;
-use teleop_robust::dynamic::{constant_weight, shelf_weight, UncertainDynamic};
+use teleop_robust::dynamic::{constant_weight, shelf_weight, DynamicKind, UncertainDynamic};
 use teleop_robust::UncertainReal;
 
 /// One entry of `[uncertainty]`: exactly one of `percent` and `range`.
@@ -119,8 +120,9 @@ impl Serialize for UncertaintySpec {
 pub struct DynamicSpec {
     /// The model transfer it is on ([`dynamic_targets`]).
     pub on: String,
-    /// `multiplicative` (the default and the only kind): for SISO transfers input and output
-    /// multiplicative uncertainty are the same set.
+    /// `multiplicative` (the default; G = Ĝ(1 + WΔ), for SISO transfers input and output
+    /// multiplicative are the same set), `inverse_multiplicative` (G = Ĝ(1 + WΔ)⁻¹) or
+    /// `additive` (G = Ĝ + WΔ; on the targets with [`DynamicTarget::additive`]).
     #[serde(default)]
     pub kind: Option<String>,
     /// The weight W(s).
@@ -239,6 +241,9 @@ pub struct DynamicTarget {
     /// How many channels the scalar Δ acts on in the pulled-out loop (2: a position and its
     /// velocity).
     pub repeat: usize,
+    /// Whether the additive kind is available (it needs the transfer's input as a signal of
+    /// the diagram: not on a body's position output, whose velocity would need ẇ).
+    pub additive: bool,
 }
 
 /// The dynamic-block targets of the human kind (seed 000 eqs (1)–(3)).
@@ -248,18 +253,21 @@ pub const HUMAN_DYNAMIC: [DynamicTarget; 3] = [
         group: ParamGroup::Operator,
         transfer: "P_o = 1/(m_o s^2 + b_o s), force f_h + f_o -> x_o (seed 000 eq. (3))",
         repeat: 1,
+        additive: false,
     },
     DynamicTarget {
         name: "novice",
         group: ParamGroup::Novice,
         transfer: "G_n = (b_n s + k_n)/(m_n s^2 + b_n s + k_n), x_nu -> x_n (seed 000 eq. (1))",
         repeat: 2,
+        additive: true,
     },
     DynamicTarget {
         name: "environment",
         group: ParamGroup::Environment,
         transfer: "Z_e = b_e + k_e/s, v_n -> -f_n (seed 000 eq. (2))",
         repeat: 1,
+        additive: true,
     },
 ];
 
@@ -270,12 +278,14 @@ pub const ROBOT_DYNAMIC: [DynamicTarget; 2] = [
         group: ParamGroup::Devices,
         transfer: "P_s = 1/(m_s s^2 + b_s s), force on the slave -> x_s (seed 003 eq. (2))",
         repeat: 1,
+        additive: false,
     },
     DynamicTarget {
         name: "environment",
         group: ParamGroup::Environment,
         transfer: "Z_e = b_e + k_e/s, v_s -> environment force (seed 003 eq. (5))",
         repeat: 1,
+        additive: true,
     },
 ];
 
@@ -303,10 +313,16 @@ pub fn uncertain_dynamics(s: &Scenario) -> Result<Vec<UncertainDynamic>, String>
         for (name, d) in &spec.dynamic {
             if d.on == t.name {
                 let w = d.weight.to_tf()?;
+                let kind = d
+                    .kind
+                    .as_deref()
+                    .map_or(Some(DynamicKind::Multiplicative), DynamicKind::parse)
+                    .ok_or_else(|| format!("unknown kind {:?}", d.kind))?;
                 out.push(
                     UncertainDynamic::new(name, t.name, w)
                         .map_err(|e| e.to_string())?
-                        .with_repeat(t.repeat),
+                        .with_repeat(t.repeat)
+                        .with_kind(kind),
                 );
             }
         }
@@ -364,11 +380,27 @@ fn validate_dynamic(s: &Scenario, src: &str, spec: &UncertaintySpec) -> Result<(
             ));
         }
         if let Some(k) = &d.kind {
-            if k != "multiplicative" {
-                return Err(err(
-                    "kind",
-                    format!("unknown kind {k:?} (supported: \"multiplicative\")"),
-                ));
+            match DynamicKind::parse(k) {
+                None => {
+                    return Err(err(
+                        "kind",
+                        format!(
+                            "unknown kind {k:?} (expected \"multiplicative\", \
+                             \"inverse_multiplicative\" or \"additive\")"
+                        ),
+                    ))
+                }
+                Some(DynamicKind::Additive) if !t.additive => {
+                    return Err(err(
+                        "kind",
+                        format!(
+                            "additive uncertainty is not available on {} (use multiplicative or \
+                             inverse_multiplicative)",
+                            t.name
+                        ),
+                    ))
+                }
+                Some(_) => {}
             }
         }
         d.weight.to_tf().map_err(|m| err("weight", m))?;

@@ -163,8 +163,19 @@ fn bad_dynamic_blocks_name_the_line_and_the_key() {
     assert_eq!(e.key, "uncertainty.dynamic.env.on", "{e}");
     assert_eq!(e.line, Some(line_of("on = \"environment\"")), "{e}");
     assert!(e.message.contains("novice"), "{e}");
-    let e = bad(("kind = \"multiplicative\"", "kind = \"additive\""));
+    let e = bad(("kind = \"multiplicative\"", "kind = \"sideways\""));
     assert_eq!(e.key, "uncertainty.dynamic.env.kind", "{e}");
+    assert!(e.message.contains("inverse_multiplicative"), "{e}");
+    // additive needs the transfer's input: available on Z_e, not on the operator's body
+    let src_add = src.replace("kind = \"multiplicative\"", "kind = \"additive\"");
+    let s = Scenario::parse(&src_add).unwrap();
+    assert_eq!(
+        uncertain_dynamics(&s).unwrap()[1].kind,
+        teleop_robust::DynamicKind::Additive
+    );
+    let e =
+        Scenario::parse(&src_add.replace("on = \"environment\"", "on = \"operator\"")).unwrap_err();
+    assert!(e.message.contains("not available on operator"), "{e}");
     let e = bad(("weight = 0.5", "weight = { num = [1.0, 0.0], den = [1.0] }"));
     assert_eq!(e.key, "uncertainty.dynamic.env.weight", "{e}");
     assert_eq!(e.line, Some(line_of("weight = 0.5")), "{e}");

@@ -59,6 +59,41 @@ use rayon::prelude::*;
 use teleop_lti::dde::Stability;
 use teleop_lti::{DelayFreqResp, DelayInterconnect, DelaySs, Mat as LMat, Ss, Tf, TimeDomain};
 
+/// How a dynamic block perturbs its model transfer Ĝ (u → y), with the LFT wiring of each
+/// (Zhou, Doyle & Glover 1996, §8.1 and Table 8.1 / §9.1 on unstructured uncertainty).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub enum DynamicKind {
+    /// G = Ĝ (1 + W Δ): `z = W ŷ`, `y = ŷ + w` (ŷ = Ĝu).
+    Multiplicative,
+    /// G = Ĝ (1 + W Δ)⁻¹: `y = ŷ − w`, `z = W y`.
+    InverseMultiplicative,
+    /// G = Ĝ + W Δ: `z = W u`, `y = ŷ + w`.
+    Additive,
+}
+
+impl DynamicKind {
+    /// The name in scenario files: `multiplicative`, `inverse_multiplicative`, `additive`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DynamicKind::Multiplicative => "multiplicative",
+            DynamicKind::InverseMultiplicative => "inverse_multiplicative",
+            DynamicKind::Additive => "additive",
+        }
+    }
+
+    /// The kind of a name ([`Self::name`]).
+    pub fn parse(name: &str) -> Option<DynamicKind> {
+        [
+            DynamicKind::Multiplicative,
+            DynamicKind::InverseMultiplicative,
+            DynamicKind::Additive,
+        ]
+        .into_iter()
+        .find(|k| k.name() == name)
+    }
+}
+
 /// A complex dynamic uncertainty Δ(s), ‖Δ‖∞ ≤ 1, weighted by W(s), acting on `repeat`
 /// channels of a loop (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +108,8 @@ pub struct UncertainDynamic {
     /// How many channels the same scalar Δ(s) acts on (1: a 1 × 1 full block; r > 1: the
     /// repeated complex scalar Δ I_r, e.g. a position and its velocity).
     pub repeat: usize,
+    /// How Δ perturbs the transfer (multiplicative unless set by [`Self::with_kind`]).
+    pub kind: DynamicKind,
 }
 
 impl UncertainDynamic {
@@ -85,7 +122,14 @@ impl UncertainDynamic {
             on: on.to_string(),
             weight,
             repeat: 1,
+            kind: DynamicKind::Multiplicative,
         })
+    }
+
+    /// The same block with another kind.
+    pub fn with_kind(mut self, kind: DynamicKind) -> Self {
+        self.kind = kind;
+        self
     }
 
     /// The same block acting on `r` ≥ 1 channels.

@@ -39,5 +39,6 @@ pub mod wcgain;
 pub use wcgain::{wcgain, WcGain, WcGainOptions};
 pub mod dynamic;
 pub use dynamic::{
-    robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicRobStab, UncertainDynamic,
+    robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicKind, DynamicRobStab,
+    UncertainDynamic,
 };

@@ -7,7 +7,7 @@ use crate::render::num;
 use serde_json::{json, Value};
 use teleop_lti::Tf;
 use teleop_model::uncertain::{Margin, MarginTable};
-use teleop_robust::AllPassDelta;
+use teleop_robust::{AllPassDelta, DynamicKind};
 
 fn poly(c: &[f64]) -> String {
     c.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
@@ -69,7 +69,7 @@ pub fn declared_json(t: &MarginTable) -> Value {
                 json!({
                     "name": b.name,
                     "on": b.on,
-                    "kind": "multiplicative",
+                    "kind": b.kind.name(),
                     "weight": {"num": b.weight.num().coeffs(), "den": b.weight.den().coeffs()},
                     "weight_peak": b.weight_peak(),
                     "channels": b.repeat,
@@ -85,14 +85,20 @@ pub fn dynamic_text(t: &MarginTable) -> String {
         return String::new();
     }
     let mut out = String::from(
-        "\ndynamic blocks (multiplicative, G = G0 (1 + W D), |D(jw)| <= k; complex, so k_lower \
-         from the mixed mu upper bound, k_upper from a destabilising D(s) = gain x all-pass):\n",
+        "\ndynamic blocks (|D(jw)| <= k; complex, so k_lower from the mixed mu upper bound, \
+         k_upper from a destabilising D(s) = gain x all-pass):\n",
     );
     for b in &t.dynamic {
+        let form = match b.kind {
+            DynamicKind::Multiplicative => "G = G0 (1 + W D)",
+            DynamicKind::InverseMultiplicative => "G = G0 / (1 + W D)",
+            DynamicKind::Additive => "G = G0 + W D",
+        };
         out.push_str(&format!(
-            "  {} on {}: W = {} (peak |W| = {}){}\n",
+            "  {} on {}, {} {form}: W = {} (peak |W| = {}){}\n",
             b.name,
             b.on,
+            b.kind.name(),
             weight_text(&b.weight),
             num(b.weight_peak()),
             if b.repeat > 1 {
