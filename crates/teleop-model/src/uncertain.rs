@@ -23,6 +23,25 @@
 //!   slave (DFR): v̇_s = (u_s − f_e − b_s v_s)/m_s,  f_e = b_e v_s + k_e x_s − f̃_e
 //! ```
 //!
+//! **Dynamic blocks** (`[uncertainty.dynamic.<name>]`, [`uncertain_loop_dynamic`]) are wired
+//! between a transfer's nominal output ŷ and the signal the rest of the diagram reads, y, with
+//! the weight W as a state-space block (see [`teleop_robust::dynamic::DynamicKind`]):
+//! multiplicative `z = W ŷ, y = ŷ + w`; inverse-multiplicative `y = ŷ − w, z = W y`; additive
+//! `z = W u, y = ŷ + w`. The transfers, seed 000 eqs (1)–(3) and seed 003 eqs (2), (5):
+//!
+//! ```text
+//!   human novice:      ŷ = (x̂_n, v̂_n) of the body, y = (x_n, v_n): the same Δ on both
+//!                      (Δ commutes with s), a repeated complex scalar Δ I₂; u = (x_ν, ẋ_ν)
+//!   human environment: ŷ = Ẑ_e v_n = k_e x_n + b_e v_n, f_n = −y; u = v_n
+//!   human operator:    ŷ = f_h + f_o, the force driving the body 1/(m_o s² + b_o s)
+//!   robot environment: ŷ = Ẑ_e v_s = b_e v_s + k_e x_s on the slave; u = v_s
+//!   robot slave:       ŷ = the net external force on the slave device 1/(m_s s² + b_s s)
+//! ```
+//!
+//! [`scenario_robstab_dynamic`] computes the margin of [`teleop_robust::robstab_dynamic`] for
+//! real parameters and dynamic blocks together, verified by rebuilding the scenario with the
+//! perturbed values and each block closed by its realised all-pass Δ(s).
+//!
 //! [`scenario_robstab`] computes the margin of [`teleop_robust::robstab`] for a subset of the
 //! declared parameters and verifies the destabilising values by *rebuilding the scenario* with
 //! them ([`crate::uncertainty::set_value`] then `scenario_closed_loop`) and computing its

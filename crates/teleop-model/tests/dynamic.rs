@@ -213,3 +213,29 @@ fn bad_dynamic_blocks_name_the_line_and_the_key() {
     let s = Scenario::parse(&src2).unwrap();
     assert!(uncertain_parameters(&s).unwrap().is_empty());
 }
+
+/// The robot kind: 50 % on the PEB slave's environment and 30 % on the slave device, each
+/// alone and together, bracketed tightly and verified by a root on the axis.
+#[test]
+fn robot_dynamic_blocks_are_bracketed_and_verified() {
+    let s = example("robot_peb.toml");
+    let env = UncertainDynamic::new("env", "environment", constant_weight(0.5).unwrap()).unwrap();
+    let dev = UncertainDynamic::new("dev", "slave", constant_weight(0.3).unwrap()).unwrap();
+    let mut opts = RobStabOptions::default();
+    opts.grid = log_grid(1e-2, 1e3, 60);
+    let mut ks = Vec::new();
+    for blocks in [vec![env.clone()], vec![dev.clone()], vec![dev, env]] {
+        let r = scenario_robstab_dynamic(&s, &[], &blocks, &opts).unwrap();
+        let k = &r.result;
+        assert!(k.k_lower <= k.k_upper * (1.0 + 1e-12), "{k:?}");
+        assert!(k.relative_gap() < 0.02, "{k:?}");
+        let v = k.verification.as_ref().unwrap();
+        assert!(v.error.is_none() && v.distance < 1e-6, "{v:?}");
+        ks.push(k.k_upper);
+    }
+    // together the loop tolerates no more than either alone
+    assert!(
+        ks[2] <= ks[0] * (1.0 + 1e-9) && ks[2] <= ks[1] * (1.0 + 1e-9),
+        "{ks:?}"
+    );
+}
