@@ -849,7 +849,7 @@ mod tests {
                 // X_n = G X_ν with X_ν = ẋ_ν / s; V_n = s X_n
                 let integ = Tf::continuous(&[1.0], &[1.0, 0.0]).unwrap();
                 ic.add(&tf_block(&g.series(&integ).unwrap(), "xdot_nu", "x_n"));
-                ic.add(&tf_block(&g, "xdot_nu", "v_n"));
+                ic.add(&tf_block(g, "xdot_nu", "v_n"));
                 ic.add(&tf_block(&integ, "xdot_nu", "x_nu"));
             }
         }
@@ -938,7 +938,9 @@ mod tests {
             let lft = uncertain_loop_dynamic(&s, &[], std::slice::from_ref(&env), None).unwrap();
             assert_eq!(lft.input_names()[0], "w_env");
             let closed = close_dynamic(&lft, &[], &[(&env, d_env)]).unwrap();
-            let inside = uncertain_loop_dynamic(&s, &[], &[env.clone()], Some(&[d_env])).unwrap();
+            let inside =
+                uncertain_loop_dynamic(&s, &[], std::slice::from_ref(&env), Some(&[d_env]))
+                    .unwrap();
             let rebuilt = human_rebuilt(&s, None, Some(&e_rep));
             let tag = format!("{file} {kind:?}");
             assert!(

@@ -212,7 +212,7 @@ pub fn check_weight(w: &Tf) -> Result<()> {
         ));
     }
     for p in w.poles()? {
-        if !(p.re < 0.0) {
+        if p.re >= 0.0 || p.re.is_nan() {
             return Err(RobustError::Invalid(format!(
                 "the weight is not stable: it has a pole at {} {} {}j (every pole needs Re s < 0)",
                 p.re,
