@@ -30,7 +30,11 @@
 //! * **k_lower = 1 / sup_ω μ̄(M(jω))** with μ̄ the mixed D,G upper bound of [`crate::mu`] over
 //!   the grid, ω = 0, the loop's natural frequencies, ω → ∞ proxies and golden-section
 //!   refinement of the local maxima (Kiefer 1953); the real channels are regularised as in
-//!   [`crate::robstab`] (δ_i + ε c_i, Packard & Pandey 1993) when the structure has any.
+//!   [`crate::robstab`] (δ_i + ε c_i, Packard & Pandey 1993) when the structure has any. M is
+//!   balanced first by a positive diagonal similarity (Osborne 1960; μ is unchanged since every
+//!   block is a scalar), and the D,G bound is computed by branch and bound: σ̄ of the balanced
+//!   matrix bounds μ cheaply at every point, and the D,G bound is computed only where that
+//!   cheap bound exceeds the running maximum.
 //! * **k_upper = ‖Δ*‖** of a destabilising perturbation found by the μ *lower* bound (power
 //!   iteration of Packard & Doyle 1993 / Young & Doyle 1997): at ω_c it returns a structured
 //!   Δ_c with det(I − M(jω_c) Δ_c) = 0, and each complex scalar c_j of Δ_c is realised as a
@@ -39,8 +43,9 @@
 //!   construction in the proof of necessity of the small-gain and small-μ theorems, Packard &
 //!   Doyle 1993 §9.2; Zhou, Doyle & Glover 1996, Lemma 9.1 / Thm 11.8): [`AllPassDelta`].
 //!   At ω = 0 and ω → ∞ a realisable Δ must be real there, so the lower bound is computed for
-//!   the all-real structure at those points. The lower bound is refined by golden section
-//!   around its best frequency. The real δ* and the Δ_j(s) are **verified** by closing them
+//!   the all-real structure at those points. The lower bound is evaluated on the grid and at
+//!   every refinement point of the upper bound's maxima. The real δ* and the Δ_j(s) are
+//!   **verified** by closing them
 //!   around the loop (or a caller's rebuild, [`robstab_dynamic_with`]) and computing the
 //!   characteristic roots: one must lie at ±jω_c.
 //!
@@ -52,12 +57,13 @@ use crate::blocks::{Block, BlockStructure};
 use crate::error::{Result, RobustError};
 use crate::mu::{lower_bound, upper_bound, MuOptions};
 use crate::robstab::{MuUpperPoint, RobStab, RobStabOptions, Verification};
+use crate::sweep::{golden_max, loop_grid, singular_residual, BlockEval};
 use crate::uncertain::UncertainReal;
 use faer::Mat;
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;
 use teleop_lti::dde::Stability;
-use teleop_lti::{DelayFreqResp, DelayInterconnect, DelaySs, Mat as LMat, Ss, Tf, TimeDomain};
+use teleop_lti::{DelayInterconnect, DelaySs, Ss, Tf, TimeDomain};
 
 /// How a dynamic block perturbs its model transfer Ĝ (u → y), with the LFT wiring of each
 /// (Zhou, Doyle & Glover 1996, §8.1 and Table 8.1 / §9.1 on unstructured uncertainty).
@@ -365,20 +371,11 @@ pub fn close_dynamic(
     reals: &[(&UncertainReal, f64)],
     dynamic: &[(&UncertainDynamic, AllPassDelta)],
 ) -> Result<DelaySs> {
+    let sys = &crate::uncertain::close_real(sys, reals)?;
     let mut ic = DelayInterconnect::new();
     ic.add(sys);
     let mut closed_in = Vec::new();
     let mut closed_out = Vec::new();
-    for (p, delta) in reals {
-        let (w, z) = (p.w_name(), p.z_name());
-        let g = Ss::gain(LMat::from_fn(1, 1, |_, _| *delta), sys.domain())?
-            .with_input_names(&[format!("{z}__fb")])?
-            .with_output_names(std::slice::from_ref(&w))?;
-        ic.add(&g);
-        ic.connect(&z, &format!("{z}__fb"));
-        closed_in.push(w);
-        closed_out.push(z);
-    }
     for (b, d) in dynamic {
         for (w, z) in b.w_names().into_iter().zip(b.z_names()) {
             ic.add(&d.block(&format!("{z}__fb"), &w)?);
@@ -387,18 +384,17 @@ pub fn close_dynamic(
             closed_out.push(z);
         }
     }
-    let ins: Vec<&str> = sys
-        .input_names()
-        .iter()
-        .map(String::as_str)
-        .filter(|n| !closed_in.iter().any(|c| c == n))
-        .collect();
-    let outs: Vec<&str> = sys
-        .output_names()
-        .iter()
-        .map(String::as_str)
-        .filter(|n| !closed_out.iter().any(|c| c == n))
-        .collect();
+    let keep = |names: &[String], closed: &[String]| -> Vec<String> {
+        names
+            .iter()
+            .filter(|n| !closed.contains(n))
+            .cloned()
+            .collect()
+    };
+    let ins = keep(sys.input_names(), &closed_in);
+    let outs = keep(sys.output_names(), &closed_out);
+    let ins: Vec<&str> = ins.iter().map(String::as_str).collect();
+    let outs: Vec<&str> = outs.iter().map(String::as_str).collect();
     Ok(ic.build(&ins, &outs)?)
 }
 
@@ -475,45 +471,33 @@ pub fn robstab_dynamic_with(
     let upper_s = BlockStructure::new(upper_s)?;
 
     // grid: given, 0, natural frequencies, and an ∞ proxy
-    let mut grid: Vec<f64> = opts.grid.clone();
-    let wmax = grid.iter().cloned().fold(0.0, f64::max);
-    let wmin = grid.iter().cloned().fold(f64::INFINITY, f64::min);
-    grid.push(0.0);
-    if let Ok(free) = sys.delay_free_loop() {
-        for p in free.poles().unwrap_or_default() {
-            for c in [p.norm(), p.im.abs()] {
-                if c >= wmin && c <= wmax {
-                    grid.push(c);
-                }
-            }
-        }
-    }
-    sort_dedup(&mut grid);
+    let (mut grid, wmax) = loop_grid(sys, &opts.grid);
     let w_inf = 1e9f64.max(1e7 * wmax);
     grid.push(w_inf);
     let is_real_point = |w: f64| w == 0.0 || w >= w_inf;
 
     // the lower bound (and its Δ) at every grid point, in parallel
-    let lower_at = |e: &mut Eval, w: f64| -> Result<Option<(f64, Mat<C64>)>> {
+    let lower_at = |e: &mut BlockEval, w: f64| -> Result<Option<(f64, Mat<C64>)>> {
         let m = e.m(w)?;
         let s = if is_real_point(w) { &all_real } else { &mixed };
         Ok(lower_bound(m.as_ref(), s, &opts.mu)
             .ok()
             .and_then(|lb| lb.delta.filter(|_| lb.value > 0.0).map(|d| (lb.value, d))))
     };
-    let upper_at =
-        |e: &mut Eval, w: f64| -> Result<f64> { upper_of(&e.m(w)?, nr, eps, &upper_s, &opts.mu) };
+    let upper_at = |e: &mut BlockEval, w: f64| -> Result<f64> {
+        upper_of(&e.m(w)?, nr, eps, &upper_s, &opts.mu)
+    };
     let lowers: Vec<Option<(f64, Mat<C64>)>> = grid
         .par_iter()
         .map_init(
-            || Eval::new(sys, n),
+            || BlockEval::new(sys, n),
             |e, &w| -> Result<_> {
                 let e = e.as_mut().map_err(|x| x.clone())?;
                 lower_at(e, w)
             },
         )
         .collect::<Result<Vec<_>>>()?;
-    let mut ev = Eval::new(sys, n)?;
+    let mut ev = BlockEval::new(sys, n)?;
     // the best destabilising Δ of the lower bound: (μ lower, ω, Δ)
     let mut best: Option<(f64, f64, Mat<C64>)> = None;
     for (&w, v) in grid.iter().zip(&lowers) {
@@ -558,7 +542,7 @@ pub fn robstab_dynamic_with(
         let vals: Vec<f64> = todo
             .par_iter()
             .map_init(
-                || Eval::new(sys, n),
+                || BlockEval::new(sys, n),
                 |e, &i| -> Result<f64> {
                     let e = e.as_mut().map_err(|x| x.clone())?;
                     upper_at(e, grid[i])
@@ -584,7 +568,7 @@ pub fn robstab_dynamic_with(
             if uvals[k] < 0.8 * top || uvals[k] <= 0.0 {
                 continue;
             }
-            golden(&mut ev, lo, hi, opts.refine_steps, |e, w| {
+            golden_max(&mut ev, lo, hi, opts.refine_steps, |e, w| {
                 let (u, l) = (upper_at(e, w)?, lower_at(e, w)?);
                 points.push(MuUpperPoint { w, upper: u });
                 let lv = l.as_ref().map_or(0.0, |x| x.0);
@@ -657,7 +641,7 @@ pub fn robstab_dynamic_with(
         }
     });
     let r = &mut out.result;
-    r.residual = residual(&m, &full);
+    r.residual = singular_residual(&m, &full);
     r.k_upper = 1.0 / mu_lo;
     r.critical_frequency = Some(wc);
     r.values = reals
@@ -722,31 +706,6 @@ fn check(
         ));
     }
     Ok(n)
-}
-
-/// M(jω): the top-left n × n block of the system's response.
-struct Eval {
-    ws: DelayFreqResp,
-    out: Mat<C64>,
-    n: usize,
-}
-
-impl Eval {
-    fn new(sys: &DelaySs, n: usize) -> Result<Eval> {
-        let ws = DelayFreqResp::new(sys)?;
-        let out = ws.new_output();
-        Ok(Eval { ws, out, n })
-    }
-
-    fn m(&mut self, w: f64) -> Result<Mat<C64>> {
-        self.ws.freq_into(w, &mut self.out)?;
-        Ok(self.out.as_ref().submatrix(0, 0, self.n, self.n).to_owned())
-    }
-}
-
-fn sort_dedup(v: &mut Vec<f64>) {
-    v.sort_by(f64::total_cmp);
-    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-300));
 }
 
 /// The μ upper bound of M for the structure `s`: with `eps > 0` the first `nr` (real) channels
@@ -816,65 +775,6 @@ fn osborne(m: &Mat<C64>) -> Vec<f64> {
         }
     }
     d
-}
-
-/// σ_min(I − M Δ) / max(1, σ̄(M Δ)).
-fn residual(m: &Mat<C64>, delta: &Mat<C64>) -> f64 {
-    let n = m.nrows();
-    let md = m * delta;
-    let imd = Mat::from_fn(n, n, |i, j| {
-        C64::new(if i == j { 1.0 } else { 0.0 }, 0.0) - md[(i, j)]
-    });
-    let smin = imd
-        .singular_values()
-        .map(|v| v.into_iter().fold(f64::INFINITY, f64::min))
-        .unwrap_or(f64::NAN);
-    let smax = md
-        .singular_values()
-        .map(|v| v.into_iter().fold(0.0, f64::max))
-        .unwrap_or(f64::NAN);
-    smin / smax.max(1.0)
-}
-
-/// Golden-section search for a maximum of `f` on [lo, hi] (in log ω when lo > 0).
-fn golden(
-    ev: &mut Eval,
-    lo: f64,
-    hi: f64,
-    steps: usize,
-    mut f: impl FnMut(&mut Eval, f64) -> Result<f64>,
-) -> Result<()> {
-    if hi <= lo {
-        return Ok(());
-    }
-    let logs = lo > 0.0;
-    let to = |x: f64| if logs { x.ln() } else { x };
-    let from = |x: f64| if logs { x.exp() } else { x };
-    let (mut a, mut b) = (to(lo), to(hi));
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let mut fc = f(ev, from(c))?;
-    let mut fd = f(ev, from(d))?;
-    for _ in 0..steps {
-        if fc >= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(ev, from(c))?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(ev, from(d))?;
-        }
-        if (b - a).abs() <= 1e-9 * (1.0 + a.abs()) {
-            break;
-        }
-    }
-    Ok(())
 }
 
 fn verify(

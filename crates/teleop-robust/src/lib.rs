@@ -38,6 +38,7 @@ pub use uncertain::UncertainReal;
 pub mod wcgain;
 pub use wcgain::{wcgain, WcGain, WcGainOptions};
 pub mod dynamic;
+mod sweep;
 pub use dynamic::{
     robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicKind, DynamicRobStab,
     UncertainDynamic,

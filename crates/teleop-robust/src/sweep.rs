@@ -1,0 +1,158 @@
+//! Shared pieces of the frequency sweeps of the robust-stability margins: M(jω) as the
+//! Δ-channel block of a loop's exact response, the evaluation grid (ω = 0 and the loop's
+//! natural frequencies added), golden-section refinement of a local maximum (Kiefer 1953,
+//! "Sequential minimax search for a maximum", Proc. AMS 4), and the residual of a
+//! destabilising perturbation. Used by [`crate::dynamic`]; [`crate::robstab`] and
+//! [`crate::mu_freq`] hold earlier copies of the same steps.
+
+use crate::error::Result;
+use faer::Mat;
+use num_complex::Complex64 as C64;
+use teleop_lti::{DelayFreqResp, DelaySs};
+
+/// M(jω): the top-left n × n block of a loop's response, allocation-free per frequency.
+pub(crate) struct BlockEval {
+    ws: DelayFreqResp,
+    out: Mat<C64>,
+    n: usize,
+}
+
+impl BlockEval {
+    /// The evaluator of the first `n` outputs and inputs of `sys`.
+    pub(crate) fn new(sys: &DelaySs, n: usize) -> Result<BlockEval> {
+        let ws = DelayFreqResp::new(sys)?;
+        let out = ws.new_output();
+        Ok(BlockEval { ws, out, n })
+    }
+
+    /// M(jω) at `w` rad/s.
+    pub(crate) fn m(&mut self, w: f64) -> Result<Mat<C64>> {
+        self.ws.freq_into(w, &mut self.out)?;
+        Ok(self.out.as_ref().submatrix(0, 0, self.n, self.n).to_owned())
+    }
+}
+
+/// Sort and drop points equal to 10⁻¹² relative.
+pub(crate) fn sort_dedup(v: &mut Vec<f64>) {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-300));
+}
+
+/// The grid of a margin: `given`, ω = 0, and the natural frequencies |p| and |Im p| of the
+/// delay-free loop's poles that fall inside the given range; sorted, without duplicates.
+/// Returns it with the largest given frequency.
+pub(crate) fn loop_grid(sys: &DelaySs, given: &[f64]) -> (Vec<f64>, f64) {
+    let mut grid: Vec<f64> = given.to_vec();
+    let wmax = grid.iter().cloned().fold(0.0, f64::max);
+    let wmin = grid.iter().cloned().fold(f64::INFINITY, f64::min);
+    grid.push(0.0);
+    if let Ok(free) = sys.delay_free_loop() {
+        for p in free.poles().unwrap_or_default() {
+            for c in [p.norm(), p.im.abs()] {
+                if c >= wmin && c <= wmax {
+                    grid.push(c);
+                }
+            }
+        }
+    }
+    sort_dedup(&mut grid);
+    (grid, wmax)
+}
+
+/// Golden-section search for a maximum of `f(state, ω)` on [lo, hi] (in log ω when lo > 0):
+/// `steps` reductions of the bracket by the golden ratio; `f` records what it evaluates.
+pub(crate) fn golden_max<E>(
+    state: &mut E,
+    lo: f64,
+    hi: f64,
+    steps: usize,
+    mut f: impl FnMut(&mut E, f64) -> Result<f64>,
+) -> Result<()> {
+    if !(hi > lo) {
+        return Ok(());
+    }
+    let logs = lo > 0.0;
+    let to = |x: f64| if logs { x.ln() } else { x };
+    let from = |x: f64| if logs { x.exp() } else { x };
+    let (mut a, mut b) = (to(lo), to(hi));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let mut fc = f(state, from(c))?;
+    let mut fd = f(state, from(d))?;
+    for _ in 0..steps {
+        if fc >= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(state, from(c))?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(state, from(d))?;
+        }
+        if (b - a).abs() <= 1e-9 * (1.0 + a.abs()) {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// σ_min(I − M Δ) / max(1, σ̄(M Δ)): 0 when Δ makes I − MΔ exactly singular.
+pub(crate) fn singular_residual(m: &Mat<C64>, delta: &Mat<C64>) -> f64 {
+    let n = m.nrows();
+    let md = m * delta;
+    let imd = Mat::from_fn(n, n, |i, j| {
+        C64::new(if i == j { 1.0 } else { 0.0 }, 0.0) - md[(i, j)]
+    });
+    let smin = imd
+        .singular_values()
+        .map(|v| v.into_iter().fold(f64::INFINITY, f64::min))
+        .unwrap_or(f64::NAN);
+    let smax = md
+        .singular_values()
+        .map(|v| v.into_iter().fold(0.0, f64::max))
+        .unwrap_or(f64::NAN);
+    smin / smax.max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn golden_section_finds_a_smooth_peak() {
+        let mut best = (0.0f64, 0.0f64);
+        golden_max(&mut best, 0.1, 100.0, 60, |b, w| {
+            let v = 1.0 / (1.0 + (w.ln() - 2.0f64.ln()).powi(2));
+            if v > b.0 {
+                *b = (v, w);
+            }
+            Ok(v)
+        })
+        .unwrap();
+        assert!((best.1 - 2.0).abs() < 1e-6, "{best:?}");
+    }
+
+    #[test]
+    fn the_residual_is_zero_at_a_singular_perturbation() {
+        let m = Mat::from_fn(2, 2, |i, j| C64::new((1 + i + 2 * j) as f64, 0.5));
+        // Δ = M⁻¹ makes I − MΔ = 0
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let inv = Mat::from_fn(2, 2, |i, j| {
+            let c = match (i, j) {
+                (0, 0) => m[(1, 1)],
+                (1, 1) => m[(0, 0)],
+                (0, 1) => -m[(0, 1)],
+                _ => -m[(1, 0)],
+            };
+            c / det
+        });
+        assert!(singular_residual(&m, &inv) < 1e-14);
+        let zero = Mat::<C64>::zeros(2, 2);
+        assert!((singular_residual(&m, &zero) - 1.0).abs() < 1e-15);
+    }
+}
