@@ -57,12 +57,13 @@ use crate::blocks::{Block, BlockStructure};
 use crate::error::{Result, RobustError};
 use crate::mu::{lower_bound, upper_bound, MuOptions};
 use crate::robstab::{MuUpperPoint, RobStab, RobStabOptions, Verification};
-use crate::sweep::{golden_max, loop_grid, singular_residual, BlockEval};
+use crate::sweep::{
+    axis_verification, golden_max, loop_grid, osborne, singular_residual, stable_nominal, BlockEval,
+};
 use crate::uncertain::UncertainReal;
 use faer::Mat;
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;
-use teleop_lti::dde::Stability;
 use teleop_lti::{DelayInterconnect, DelaySs, Ss, Tf, TimeDomain};
 
 /// How a dynamic block perturbs its model transfer Ĝ (u → y), with the LFT wiring of each
@@ -442,17 +443,7 @@ pub fn robstab_dynamic_with(
 ) -> Result<DynamicRobStab> {
     let nr = reals.len();
     let n = check(sys, reals, dynamic, opts)?;
-    let nominal = sys.loop_spectrum(&opts.spectrum)?;
-    let right = nominal
-        .rightmost()
-        .map(|r| r.s)
-        .unwrap_or(C64::new(f64::NEG_INFINITY, 0.0));
-    if nominal.verdict != Stability::Stable {
-        return Err(RobustError::NominalUnstable {
-            re: right.re,
-            im: right.im,
-        });
-    }
+    let right = stable_nominal(sys, &opts.spectrum)?;
     // structures: the mixed one, the regularised one for the upper bound, the all-real one
     // for ω = 0 and ω → ∞ (where a realisable Δ is real)
     let mut mixed = vec![Block::real(1); nr];
@@ -749,34 +740,6 @@ fn augmented(m: &Mat<C64>, nr: usize, eps: f64) -> Mat<C64> {
     }
 }
 
-/// Osborne's diagonal balancing of |M_ij| (Osborne 1960, "On pre-conditioning of matrices",
-/// J. ACM 7): positive d_i with Σ_j |M_ij d_i/d_j|² = Σ_j |M_ji d_j/d_i|² off the diagonal,
-/// by cyclic updates d_i ← d_i (col_i / row_i)^{1/4}, d clamped to [10⁻¹⁵, 10¹⁵].
-fn osborne(m: &Mat<C64>) -> Vec<f64> {
-    let n = m.nrows();
-    let mut d = vec![1.0f64; n];
-    for _ in 0..300 {
-        let mut change = 0.0f64;
-        for i in 0..n {
-            let (mut col, mut row) = (0.0, 0.0);
-            for j in (0..n).filter(|&j| j != i) {
-                col += m[(j, i)].norm_sqr() * (d[j] / d[i]).powi(2);
-                row += m[(i, j)].norm_sqr() * (d[i] / d[j]).powi(2);
-            }
-            if col > 0.0 && row > 0.0 {
-                let f = (col / row).powf(0.25);
-                let new = (d[i] * f).clamp(1e-15, 1e15);
-                change = change.max((new / d[i]).ln().abs());
-                d[i] = new;
-            }
-        }
-        if change < 1e-9 {
-            break;
-        }
-    }
-    d
-}
-
 fn verify(
     sys: &DelaySs,
     reals: &[UncertainReal],
@@ -810,39 +773,7 @@ fn verify(
         }
     };
     let method = rebuild.map_or("lft".to_string(), |(_, l)| l.to_string());
-    let beyond = build(1.02)
-        .and_then(|x| Ok(x.loop_spectrum(&opts.spectrum)?))
-        .ok()
-        .map(|b| b.verdict == Stability::Unstable);
-    match build(1.0).and_then(|x| Ok(x.loop_spectrum(&opts.spectrum)?)) {
-        Err(e) => Verification {
-            root: [f64::NAN; 2],
-            distance: f64::NAN,
-            rightmost: [f64::NAN; 2],
-            unstable_beyond: None,
-            method,
-            error: Some(e.to_string()),
-        },
-        Ok(at) => {
-            let target = C64::new(0.0, wc);
-            let dist = |a: &C64| (a - target).norm().min((a.conj() - target).norm());
-            let root = at
-                .roots
-                .iter()
-                .map(|x| x.s)
-                .min_by(|a, b| dist(a).total_cmp(&dist(b)))
-                .unwrap_or(C64::new(f64::NAN, f64::NAN));
-            let rightmost = at.rightmost().map(|x| x.s).unwrap_or(root);
-            Verification {
-                root: [root.re, root.im],
-                distance: dist(&root) / wc.max(1.0),
-                rightmost: [rightmost.re, rightmost.im],
-                unstable_beyond: beyond,
-                method,
-                error: None,
-            }
-        }
-    }
+    axis_verification(build, wc, &opts.spectrum, method)
 }
 
 #[cfg(test)]

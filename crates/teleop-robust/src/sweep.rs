@@ -5,10 +5,74 @@
 //! destabilising perturbation. Used by [`crate::dynamic`]; [`crate::robstab`] and
 //! [`crate::mu_freq`] hold earlier copies of the same steps.
 
-use crate::error::Result;
+use crate::error::{Result, RobustError};
+use crate::robstab::Verification;
 use faer::Mat;
 use num_complex::Complex64 as C64;
+use teleop_lti::dde::{SpectrumOptions, Stability};
 use teleop_lti::{DelayFreqResp, DelaySs};
+
+/// The rightmost characteristic root of the nominal loop, or
+/// [`RobustError::NominalUnstable`] when the loop is not stable (a neutral mode included).
+pub(crate) fn stable_nominal(sys: &DelaySs, opts: &SpectrumOptions) -> Result<C64> {
+    let nominal = sys.loop_spectrum(opts)?;
+    let right = nominal
+        .rightmost()
+        .map(|r| r.s)
+        .unwrap_or(C64::new(f64::NEG_INFINITY, 0.0));
+    if nominal.verdict != Stability::Stable {
+        return Err(RobustError::NominalUnstable {
+            re: right.re,
+            im: right.im,
+        });
+    }
+    Ok(right)
+}
+
+/// The substitution check of a destabilising perturbation: `build(t)` is the loop with the
+/// perturbation scaled by t; the root of `build(1)` nearest ±jω_c (distance relative to
+/// max(1, ω_c)), its rightmost root, and whether `build(1.02)` is unstable. A loop that cannot
+/// be built or whose spectrum fails is reported in `error`.
+pub(crate) fn axis_verification(
+    build: impl Fn(f64) -> Result<DelaySs>,
+    wc: f64,
+    opts: &SpectrumOptions,
+    method: String,
+) -> Verification {
+    let beyond = build(1.02)
+        .and_then(|x| Ok(x.loop_spectrum(opts)?))
+        .ok()
+        .map(|b| b.verdict == Stability::Unstable);
+    match build(1.0).and_then(|x| Ok(x.loop_spectrum(opts)?)) {
+        Err(e) => Verification {
+            root: [f64::NAN; 2],
+            distance: f64::NAN,
+            rightmost: [f64::NAN; 2],
+            unstable_beyond: None,
+            method,
+            error: Some(e.to_string()),
+        },
+        Ok(at) => {
+            let target = C64::new(0.0, wc);
+            let dist = |a: &C64| (a - target).norm().min((a.conj() - target).norm());
+            let root = at
+                .roots
+                .iter()
+                .map(|x| x.s)
+                .min_by(|a, b| dist(a).total_cmp(&dist(b)))
+                .unwrap_or(C64::new(f64::NAN, f64::NAN));
+            let rightmost = at.rightmost().map(|x| x.s).unwrap_or(root);
+            Verification {
+                root: [root.re, root.im],
+                distance: dist(&root) / wc.max(1.0),
+                rightmost: [rightmost.re, rightmost.im],
+                unstable_beyond: beyond,
+                method,
+                error: None,
+            }
+        }
+    }
+}
 
 /// M(jω): the top-left n × n block of a loop's response, allocation-free per frequency.
 pub(crate) struct BlockEval {
@@ -117,6 +181,34 @@ pub(crate) fn singular_residual(m: &Mat<C64>, delta: &Mat<C64>) -> f64 {
         .map(|v| v.into_iter().fold(0.0, f64::max))
         .unwrap_or(f64::NAN);
     smin / smax.max(1.0)
+}
+
+/// Osborne's diagonal balancing of |M_ij| (Osborne 1960, "On pre-conditioning of matrices",
+/// J. ACM 7): positive d_i with Σ_j |M_ij d_i/d_j|² = Σ_j |M_ji d_j/d_i|² off the diagonal,
+/// by cyclic updates d_i ← d_i (col_i / row_i)^{1/4}, d clamped to [10⁻¹⁵, 10¹⁵].
+pub(crate) fn osborne(m: &Mat<C64>) -> Vec<f64> {
+    let n = m.nrows();
+    let mut d = vec![1.0f64; n];
+    for _ in 0..300 {
+        let mut change = 0.0f64;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                col += m[(j, i)].norm_sqr() * (d[j] / d[i]).powi(2);
+                row += m[(i, j)].norm_sqr() * (d[i] / d[j]).powi(2);
+            }
+            if col > 0.0 && row > 0.0 {
+                let f = (col / row).powf(0.25);
+                let new = (d[i] * f).clamp(1e-15, 1e15);
+                change = change.max((new / d[i]).ln().abs());
+                d[i] = new;
+            }
+        }
+        if change < 1e-9 {
+            break;
+        }
+    }
+    d
 }
 
 #[cfg(test)]
