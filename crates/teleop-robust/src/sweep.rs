@@ -132,7 +132,7 @@ pub(crate) fn golden_max<E>(
     steps: usize,
     mut f: impl FnMut(&mut E, f64) -> Result<f64>,
 ) -> Result<()> {
-    if !(hi > lo) {
+    if hi.is_nan() || lo.is_nan() || hi <= lo {
         return Ok(());
     }
     let logs = lo > 0.0;
