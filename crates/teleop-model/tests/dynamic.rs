@@ -239,3 +239,49 @@ fn robot_dynamic_blocks_are_bracketed_and_verified() {
         "{ks:?}"
     );
 }
+
+/// The novice's block acts on x_n and v_n with one scalar Δ: a repeated complex scalar, whose
+/// μ is the spectral radius of M (Packard & Doyle 1993, §3.2); so the margin must be
+/// 1/sup_ω ρ(M(jω)), here on a dense grid with the eigenvalues of the 2 × 2 M.
+#[test]
+fn the_repeated_novice_block_has_the_spectral_radius_margin() {
+    let s = example("human_pfpf_delay.toml");
+    let w = teleop_robust::dynamic::shelf_weight(0.1, 0.4, [1.0, 4.0]).unwrap();
+    let b = UncertainDynamic::new("nov", "novice", w)
+        .unwrap()
+        .with_repeat(2);
+    let r = scenario_robstab_dynamic(
+        &s,
+        &[],
+        std::slice::from_ref(&b),
+        &RobStabOptions::default(),
+    )
+    .unwrap();
+    let sys = uncertain_loop_dynamic(&s, &[], &[b], None).unwrap();
+    let mut rho_max = 0.0f64;
+    let wc = r.result.critical_frequency.unwrap();
+    let mut grid = log_grid(1e-2, 1e3, 3000);
+    grid.extend((0..401).map(|i| wc * (0.99 + 0.02 * i as f64 / 400.0)));
+    for &w in &grid {
+        let m = sys.eval(C::new(0.0, w)).unwrap();
+        // eigenvalues of [[a, b], [c, d]]: (a + d)/2 ± sqrt(((a − d)/2)² + bc)
+        let (a, bb, c, d) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+        let h = (a + d) * 0.5;
+        let q = (((a - d) * 0.5).powi(2) + bb * c).sqrt();
+        rho_max = rho_max.max((h + q).norm()).max((h - q).norm());
+    }
+    let want = 1.0 / rho_max;
+    let k = &r.result;
+    assert!(k.k_lower <= want * (1.0 + 1e-9), "{} vs {want}", k.k_lower);
+    assert!(
+        (k.k_lower - want).abs() < 3e-3 * want,
+        "{} vs {want}",
+        k.k_lower
+    );
+    assert!(
+        (k.k_upper - want).abs() < 1e-3 * want,
+        "{} vs {want}",
+        k.k_upper
+    );
+    assert!(k.verification.as_ref().unwrap().distance < 1e-6);
+}
