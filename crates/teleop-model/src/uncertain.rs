@@ -986,6 +986,65 @@ mod tests {
         }
     }
 
+    /// The robot PEB loop with Z_e replaced by Ẑ_e (1 + WΔ), Ẑ_e/(1 + WΔ) or Ẑ_e + WΔ,
+    /// rebuilt from the model's own PEB loop without environment (`crate::peb::peb_closed_loop`
+    /// with k_e = b_e = 0) and the environment force fed back through `f_e_star`.
+    #[test]
+    fn robot_environment_blocks_match_the_rebuilt_peb_loop() {
+        let s = pfpf("robot_peb_delay.toml");
+        let e = s.environment.unwrap();
+        let bare = crate::params::Environment { k_e: 0.0, b_e: 0.0 };
+        let inner = crate::peb::peb_closed_loop(
+            &s.master_slave.unwrap(),
+            &s.peb.unwrap(),
+            s.channel.delay,
+            &s.human.unwrap(),
+            &bare,
+        )
+        .unwrap()
+        .with_input_names(&["f_h_star", "f_e_in"])
+        .unwrap();
+        let w = shelf_weight(0.2, 0.4, [5.0, 10.0]).unwrap();
+        let d = AllPassDelta::matching(C::from_polar(0.7, -2.5), 30.0).unwrap();
+        let one = Tf::continuous(&[1.0], &[1.0]).unwrap();
+        for kind in [
+            DynamicKind::Multiplicative,
+            DynamicKind::InverseMultiplicative,
+            DynamicKind::Additive,
+        ] {
+            let (a, b) = match kind {
+                DynamicKind::Multiplicative => (one_plus(&w, &d), None),
+                DynamicKind::InverseMultiplicative => (inv_one_plus(&w, &d), None),
+                DynamicKind::Additive => (one.clone(), Some(wd(&w, &d))),
+            };
+            let mut ic = DelayInterconnect::new();
+            ic.add(&inner);
+            ic.add(&law_gain("env_y0", &[("x_s", e.k_e), ("v_s", e.b_e)]).unwrap());
+            ic.add(&tf_block(&a, "env_y0", "env_y"));
+            match b {
+                Some(b) => {
+                    ic.add(&tf_block(&b, "v_s", "env_add"));
+                    ic.sum("f_e_in", &["+f_e_star", "-env_y", "-env_add"])
+                        .unwrap();
+                }
+                None => {
+                    ic.sum("f_e_in", &["+f_e_star", "-env_y"]).unwrap();
+                }
+            }
+            let rebuilt = ic.build(&["f_h_star", "f_e_star"], &ROBOT_OUTPUTS).unwrap();
+            let blk = UncertainDynamic::new("env", "environment", w.clone())
+                .unwrap()
+                .with_kind(kind);
+            let lft = uncertain_loop_dynamic(&s, &[], std::slice::from_ref(&blk), None).unwrap();
+            let closed = close_dynamic(&lft, &[], &[(&blk, d)]).unwrap();
+            assert!(
+                max_rel(&closed, &rebuilt) < 1e-9,
+                "{kind:?}: {}",
+                max_rel(&closed, &rebuilt)
+            );
+        }
+    }
+
     #[test]
     fn the_dynamic_lft_at_zero_is_the_nominal_loop_for_every_target() {
         let cases = [
