@@ -23,6 +23,13 @@ fn example(name: &str) -> Scenario {
     Scenario::parse(&source(name)).unwrap()
 }
 
+/// Both ends of the bracket within `tol` (relative) of the exact margin `want`.
+fn assert_near(k: &teleop_robust::RobStab, want: f64, tol: f64) {
+    for (what, v) in [("k_lower", k.k_lower), ("k_upper", k.k_upper)] {
+        assert!((v - want).abs() < tol * want, "{what} = {v} vs {want}");
+    }
+}
+
 /// One multiplicative block on Z_e alone: the margin is 1/‖W T‖∞ (small-gain theorem), with
 /// T computed here from the architecture's own diagram: the force injected at the environment
 /// f_n = −(Ẑ_e v_n + w) to the environment's output Ẑ_e v_n, whose H∞ norm is taken by
@@ -48,16 +55,7 @@ fn one_multiplicative_block_has_the_small_gain_margin() {
         let want = 1.0 / (w * norm.value);
         let k = &r.result;
         assert!(k.k_lower <= k.k_upper * (1.0 + 1e-12));
-        assert!(
-            (k.k_lower - want).abs() < 1e-3 * want,
-            "{} vs {want}",
-            k.k_lower
-        );
-        assert!(
-            (k.k_upper - want).abs() < 1e-3 * want,
-            "{} vs {want}",
-            k.k_upper
-        );
+        assert_near(k, want, 1e-3);
         let wc = k.critical_frequency.unwrap();
         assert!(
             (wc - norm.peak_frequency).abs() < 1e-2 * wc,
@@ -273,15 +271,6 @@ fn the_repeated_novice_block_has_the_spectral_radius_margin() {
     let want = 1.0 / rho_max;
     let k = &r.result;
     assert!(k.k_lower <= want * (1.0 + 1e-9), "{} vs {want}", k.k_lower);
-    assert!(
-        (k.k_lower - want).abs() < 3e-3 * want,
-        "{} vs {want}",
-        k.k_lower
-    );
-    assert!(
-        (k.k_upper - want).abs() < 1e-3 * want,
-        "{} vs {want}",
-        k.k_upper
-    );
+    assert_near(k, want, 3e-3);
     assert!(k.verification.as_ref().unwrap().distance < 1e-6);
 }

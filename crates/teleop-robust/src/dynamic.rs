@@ -58,7 +58,8 @@ use crate::error::{Result, RobustError};
 use crate::mu::{lower_bound, upper_bound, MuOptions};
 use crate::robstab::{MuUpperPoint, RobStab, RobStabOptions, Verification};
 use crate::sweep::{
-    axis_verification, golden_max, loop_grid, osborne, singular_residual, stable_nominal, BlockEval,
+    axis_verification, golden_max, loop_grid, osborne, peak_margin, singular_residual,
+    stable_nominal, BlockEval,
 };
 use crate::uncertain::UncertainReal;
 use faer::Mat;
@@ -572,17 +573,7 @@ pub fn robstab_dynamic_with(
             })?;
         }
     }
-    points.sort_by(|a, b| a.w.total_cmp(&b.w));
-    let peak = points
-        .iter()
-        .copied()
-        .max_by(|a, b| a.upper.total_cmp(&b.upper))
-        .expect("non-empty grid");
-    let k_lower = if peak.upper > 0.0 {
-        1.0 / peak.upper
-    } else {
-        f64::INFINITY
-    };
+    let (peak, k_lower) = peak_margin(&mut points);
     let mut out = DynamicRobStab {
         result: RobStab {
             names: reals.iter().map(|p| p.name.clone()).collect(),

@@ -6,7 +6,7 @@
 //! [`crate::mu_freq`] hold earlier copies of the same steps.
 
 use crate::error::{Result, RobustError};
-use crate::robstab::Verification;
+use crate::robstab::{MuUpperPoint, Verification};
 use faer::Mat;
 use num_complex::Complex64 as C64;
 use teleop_lti::dde::{SpectrumOptions, Stability};
@@ -94,6 +94,23 @@ impl BlockEval {
         self.ws.freq_into(w, &mut self.out)?;
         Ok(self.out.as_ref().submatrix(0, 0, self.n, self.n).to_owned())
     }
+}
+
+/// Sort the evaluated points by frequency and return the peak of the upper bound with the
+/// margin it certifies, k_lower = 1/peak (∞ for a zero peak). `points` must not be empty.
+pub(crate) fn peak_margin(points: &mut [MuUpperPoint]) -> (MuUpperPoint, f64) {
+    points.sort_by(|a, b| a.w.total_cmp(&b.w));
+    let peak = points
+        .iter()
+        .copied()
+        .max_by(|a, b| a.upper.total_cmp(&b.upper))
+        .expect("non-empty grid");
+    let k = if peak.upper > 0.0 {
+        1.0 / peak.upper
+    } else {
+        f64::INFINITY
+    };
+    (peak, k)
 }
 
 /// Sort and drop points equal to 10⁻¹² relative.
