@@ -37,3 +37,9 @@ pub use robstab::{robstab, robstab_with, RobStab, RobStabOptions};
 pub use uncertain::UncertainReal;
 pub mod wcgain;
 pub use wcgain::{wcgain, WcGain, WcGainOptions};
+pub mod dynamic;
+mod sweep;
+pub use dynamic::{
+    robstab_dynamic, robstab_dynamic_with, AllPassDelta, DynamicKind, DynamicRobStab,
+    UncertainDynamic,
+};
