@@ -4,14 +4,23 @@
 //! Units are the paper's: N, mm, s (Table III's impedances are in N/mm — a 1.51 N/mm finger and a
 //! 0.35 N/mm silicone gel —, the position noise is 0.3 mm and the position bound 1 mm ↔ β′₂ = 1).
 //! With NOTES-seeds.md's correction, friction is `W_d1 = W_d3 = 0.04` N and the position noise
-//! `W_d2 = W_d4 = 0.3` mm. Table III gives no manipulator uncertainty for the case study, so there
-//! is none (Δ_pm = Δ_ps absent).
+//! `W_d2 = W_d4 = 0.3` mm.
+//!
+//! Figs 1–4 are not in the paper's text, so where the gear, the encoder, the friction and the
+//! manipulator uncertainty sit is a reading ([`Reading`]). The default, [`Reading::GEARED`],
+//! takes the PHANTOM as the unit-gear-ratio reference of a motor-driven mechanism (its inertia
+//! reflected through the gear as `N²`, encoder and friction on the motor) and gives it §V's
+//! 20 %/40 % manipulator uncertainty on the drive — Table III lists none, but §II-A models the
+//! manipulators always by eqs. (1)–(2). [`Reading::PLAIN`] (no manipulator uncertainty, the same
+//! end-point model at every gear ratio) is the first implementation's; docs/commands/qc.md
+//! tabulates both and the other readings tried against the paper.
 
 use crate::error::Result;
 use crate::model::{Config, ForceError, Impedance, Manipulator, QcSystem};
 use crate::sweep::{best, run_sweep, Best, Grid, SweepOutcome};
 use crate::synthesis::Synthesis;
 use crate::tdpo::{Measure, QcOptions, Tdpo};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -27,23 +36,113 @@ pub fn phantom() -> Tf {
     tf(&[1.0], &[2.02e-5, 6.46e-5, 0.0])
 }
 
-fn device() -> Manipulator {
+/// §V's manipulator uncertainty, "20 % under 5 Hz and 40 % above 10 Hz" (seed 003 eq. (26)):
+/// `W_p = 0.2 (s/(10π) + 1) / (s/(20π) + 1)`. Eq. (26) as printed is the product
+/// `0.2 (s/(10π) + 1)(s/(20π) + 1)`, which grows as `s²` (4000 % at 100 Hz, and improper); only
+/// the ratio — a lead from 0.2 at low frequency to 0.4 at high frequency, corner frequencies
+/// 5 Hz and 10 Hz — matches the sentence that introduces it.
+pub fn manipulator_uncertainty() -> Tf {
+    tf(&[0.2 / (10.0 * PI), 0.2], &[1.0 / (20.0 * PI), 1.0])
+}
+
+/// Which reading of seed 003's Fig. 3 (not in the paper's text) the case study uses: where the
+/// gear, the encoder, the friction and the manipulator uncertainty sit, and which force error
+/// is weighed. Each choice is a field of [`Manipulator`] or [`QcSystem`]; docs/commands/qc.md
+/// tabulates what each reading gives against the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Reading {
+    /// Manipulator uncertainty [`manipulator_uncertainty`] on master and slave (§II-A: the
+    /// framework always models the manipulators with eqs. (1)–(2)); `false`: none (Table III
+    /// lists none).
+    pub manipulator_uncertainty: bool,
+    /// [`Manipulator::uncertainty_at_actuator`].
+    pub uncertainty_at_actuator: bool,
+    /// [`Manipulator::sensor_at_actuator`].
+    pub sensor_at_actuator: bool,
+    /// [`Manipulator::friction_at_actuator`].
+    pub friction_at_actuator: bool,
+    /// [`Manipulator::reflected_inertia`].
+    pub reflected_inertia: bool,
+    /// [`QcSystem::force_error`].
+    pub force_error: ForceError,
+}
+
+impl Reading {
+    /// The default reading ("geared"): the PHANTOM model is the unit-gear-ratio reference of a
+    /// motor-driven mechanism (§IV-A), so at gear ratio `N` its inertia and damping reach the end
+    /// point as `P̂/N²`, the encoder on the motor resolves `0.3/N` mm, the motor's friction is
+    /// `0.04 N` N there, and the drive carries §V's manipulator uncertainty
+    /// ([`manipulator_uncertainty`]) on the actuator's force — §V identifies `P_m` from the
+    /// control input, so its input-multiplicative uncertainty multiplies that input. The force
+    /// error is `τ_h − τ_e` (eq. (12)).
+    pub const GEARED: Reading = Reading {
+        manipulator_uncertainty: true,
+        uncertainty_at_actuator: true,
+        sensor_at_actuator: true,
+        friction_at_actuator: true,
+        reflected_inertia: true,
+        force_error: ForceError::Human,
+    };
+
+    /// The reading of the first implementation: no manipulator uncertainty, `P̂` the end-point
+    /// model at every gear ratio, encoder and friction behind the gear, `e_f = τ_h − τ_e`.
+    pub const PLAIN: Reading = Reading {
+        manipulator_uncertainty: false,
+        uncertainty_at_actuator: false,
+        sensor_at_actuator: true,
+        friction_at_actuator: true,
+        reflected_inertia: false,
+        force_error: ForceError::Human,
+    };
+}
+
+impl Default for Reading {
+    fn default() -> Self {
+        Reading::GEARED
+    }
+}
+
+impl Reading {
+    /// The named readings: `"geared"` ([`Reading::GEARED`], the default) and `"plain"`
+    /// ([`Reading::PLAIN`]).
+    pub const NAMES: [&'static str; 2] = ["geared", "plain"];
+
+    /// The reading of a name in [`Reading::NAMES`].
+    pub fn by_name(name: &str) -> Option<Reading> {
+        match name {
+            "geared" => Some(Reading::GEARED),
+            "plain" => Some(Reading::PLAIN),
+            _ => None,
+        }
+    }
+}
+
+fn device(r: &Reading) -> Manipulator {
     Manipulator {
         plant: phantom(),
-        uncertainty: None,
+        uncertainty: r.manipulator_uncertainty.then(manipulator_uncertainty),
         friction: tf(&[0.04], &[1.0]),
         position_noise: tf(&[0.3], &[1.0]),
         force_noise: tf(&[1.0 / 40.0], &[1.0]),
         control_weight: tf(&[1.0 / 100.0], &[1.0]),
-        sensor_at_actuator: true,
+        sensor_at_actuator: r.sensor_at_actuator,
+        friction_at_actuator: r.friction_at_actuator,
+        uncertainty_at_actuator: r.uncertainty_at_actuator,
+        reflected_inertia: r.reflected_inertia,
     }
 }
 
-/// The system of seed 003 Table III (silicone gel environment).
+/// The system of seed 003 Table III (silicone gel environment) in the default reading
+/// ([`Reading::GEARED`]).
 pub fn case_study_system() -> QcSystem {
+    case_study_system_with(&Reading::default())
+}
+
+/// The system of seed 003 Table III (silicone gel environment) in reading `r`.
+pub fn case_study_system_with(r: &Reading) -> QcSystem {
     QcSystem {
-        master: device(),
-        slave: device(),
+        master: device(r),
+        slave: device(r),
         // Z_h = 1.51 (0.05e-3 s² + 0.0219 s + 1), uncertainty shape 1
         human: Impedance {
             nominal: tf(&[1.51 * 0.05e-3, 1.51 * 0.0219, 1.51], &[1.0]),
@@ -59,7 +158,7 @@ pub fn case_study_system() -> QcSystem {
         // W̃1 = 200π/(s + 200π) (1 N under 100 Hz), W̃2 = 20π/(s + 20π) (1 mm under 10 Hz)
         force_weight: tf(&[200.0 * PI], &[1.0, 200.0 * PI]),
         position_weight: tf(&[20.0 * PI], &[1.0, 20.0 * PI]),
-        force_error: ForceError::Human,
+        force_error: r.force_error,
     }
 }
 
@@ -115,10 +214,12 @@ pub struct CaseStudyReport {
     pub seconds: f64,
 }
 
-/// Seed 003 §IV: the QC of [`case_study_system`] with [`case_study_tdpo`] on `grid` (use
+/// Seed 003 §IV: the QC of [`case_study_system_with`] `reading` with [`case_study_tdpo`] on `grid` (use
 /// [`case_study_grid`] for the paper's), priority force then position, by `synth`; cells saved
 /// to and resumed from `out`; `stop` and `progress` as in [`run_sweep`].
+#[allow(clippy::too_many_arguments)]
 pub fn qc_case_study(
+    reading: &Reading,
     grid: &Grid,
     synth: &dyn Synthesis,
     opts: &QcOptions,
@@ -128,7 +229,7 @@ pub fn qc_case_study(
 ) -> Result<CaseStudyReport> {
     let t = Instant::now();
     let outcome = run_sweep(
-        &case_study_system(),
+        &case_study_system_with(reading),
         &case_study_tdpo(),
         grid,
         synth,

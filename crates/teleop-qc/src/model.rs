@@ -138,6 +138,19 @@ pub struct Manipulator {
     /// motor: reads `N x`, so its noise is `d/N` at the end point) or at the end point
     /// (`false`: reads `x`, noise `d` whatever the gear).
     pub sensor_at_actuator: bool,
+    /// Where the friction acts: at the actuator (`true`: `d₁` adds to `u` before the gear and
+    /// reaches the end point as `N d₁`) or at the end point (`false`: `d₁` whatever the gear).
+    pub friction_at_actuator: bool,
+    /// Where the multiplicative uncertainty `W_p Δ_p` of eqs. (1)–(2) acts: on the actuator's
+    /// force at the end point, `N (u + d₁)(1 + W_p Δ_p)` (`true`), or on the net force into the
+    /// mechanism, `P̂ (1 + W_p Δ_p)(N (u + d₁) + τ)` (`false`, eq. (1) read literally with `τ`
+    /// the human's or the environment's force).
+    pub uncertainty_at_actuator: bool,
+    /// How the gear changes the mechanism: `false` — `P̂` is the end-point model at every gear
+    /// ratio; `true` — `P̂` is the model at `N = 1` of a mechanism whose inertia and damping sit
+    /// on the motor side, so at the end point it is `P̂ / N²` (the motor's inertia reflected
+    /// through the gear: `J θ̈ + b θ̇ = u + τ/N`, `x = θ/N`).
+    pub reflected_inertia: bool,
 }
 
 /// A human or environment impedance (position to force) with its uncertainty, eqs. (4)–(5).
@@ -384,6 +397,125 @@ fn impedance_block(z: &Tf, ins: [&str; 3], out: &str, field: &str) -> Result<Ss>
     .with_state_names(&(0..n).map(|i| format!("{out}{i}")).collect::<Vec<_>>())?)
 }
 
+/// The signal names of one manipulator in the diagram.
+struct SideNames {
+    key: &'static str,
+    u: &'static str,
+    d_hat: &'static str,
+    d: &'static str,
+    act: &'static str,
+    cmd: &'static str,
+    f_act: &'static str,
+    f: &'static str,
+    f_in: &'static str,
+    ext: &'static str,
+    x: [&'static str; 3],
+    q: &'static str,
+    n_hat: &'static str,
+    n: &'static str,
+    y: &'static str,
+    w_p: &'static str,
+    z_p: &'static str,
+}
+
+const MASTER: SideNames = SideNames {
+    key: "master",
+    u: "u_m",
+    d_hat: "d1_hat",
+    d: "d1",
+    act: "um_act",
+    cmd: "fm_cmd",
+    f_act: "fm_act",
+    f: "fm",
+    f_in: "fm_in",
+    ext: "+tau_h",
+    x: ["xm", "vm", "am"],
+    q: "qm",
+    n_hat: "d2_hat",
+    n: "d2",
+    y: "y_m",
+    w_p: "w_pm",
+    z_p: "z_pm",
+};
+
+const SLAVE: SideNames = SideNames {
+    key: "slave",
+    u: "u_s",
+    d_hat: "d3_hat",
+    d: "d3",
+    act: "us_act",
+    cmd: "fs_cmd",
+    f_act: "fs_act",
+    f: "fs",
+    f_in: "fs_in",
+    ext: "-tau_e",
+    x: ["xs", "vs", "as"],
+    q: "qs",
+    n_hat: "d4_hat",
+    n: "d4",
+    y: "y_s",
+    w_p: "w_ps",
+    z_p: "z_ps",
+};
+
+/// One manipulator of Fig. 3 with gear ratio `n`: the commanded end-point force `N u`
+/// (`cmd`), the actuator's force with friction `f_act` (`N (u + d)` or `N u + d`), the
+/// uncertainty (on `f_act` or on the net force), the mechanism `P̂` or `P̂/N²` from the net force
+/// `f_act + ext` to `[x, s x, s² x]`, and the encoder `y = N x + d₂` or `x + d₂`.
+fn add_manipulator(ic: &mut Interconnect, m: &Manipulator, n: f64, k: &SideNames) -> Result<()> {
+    let field = |f: &str| format!("{}.{f}", k.key);
+    ic.add(&block(&m.friction, k.d_hat, k.d, &field("friction"))?)
+        .add(&gain(n, k.u, k.cmd)?);
+    if m.friction_at_actuator {
+        ic.sum(k.act, &[&format!("+{}", k.u), &format!("+{}", k.d)])?
+            .add(&gain(n, k.act, k.f_act)?);
+    } else {
+        ic.sum(k.f_act, &[&format!("+{}", k.cmd), &format!("+{}", k.d)])?;
+    }
+    let f_act = format!("+{}", k.f_act);
+    let input = match (&m.uncertainty, m.uncertainty_at_actuator) {
+        (None, _) => {
+            ic.sum(k.f, &[&f_act, k.ext])?;
+            k.f
+        }
+        (Some(wp), true) => {
+            ic.add(&block(wp, k.f_act, k.z_p, &field("uncertainty"))?)
+                .sum(k.f, &[&f_act, &format!("+{}", k.w_p), k.ext])?;
+            k.f
+        }
+        (Some(wp), false) => {
+            ic.sum(k.f, &[&f_act, k.ext])?
+                .add(&block(wp, k.f, k.z_p, &field("uncertainty"))?)
+                .sum(k.f_in, &[&format!("+{}", k.f), &format!("+{}", k.w_p)])?;
+            k.f_in
+        }
+    };
+    let plant = if m.reflected_inertia {
+        let num: Vec<f64> = m.plant.num().coeffs().iter().map(|c| c / (n * n)).collect();
+        Tf::new(
+            Poly::new(num)?,
+            m.plant.den().clone(),
+            TimeDomain::Continuous,
+        )?
+    } else {
+        m.plant.clone()
+    };
+    ic.add(&manipulator_block(&plant, input, k.x, &field("plant"))?)
+        .add(&gain(
+            if m.sensor_at_actuator { n } else { 1.0 },
+            k.x[0],
+            k.q,
+        )?)
+        .add(&block(
+            &m.position_noise,
+            k.n_hat,
+            k.n,
+            &field("position_noise"),
+        )?)
+        .sum(k.y, &[&format!("+{}", k.q), &format!("+{}", k.n)])?;
+    Ok(())
+}
+
 impl QcSystem {
     /// The generalised plant for `config` at gear ratios `gears`, at unit β (module docs).
     ///
@@ -398,7 +530,7 @@ impl QcSystem {
         }
         let (m, s) = (&self.master, &self.slave);
         let mut ic = Interconnect::new();
-        // human and master (Figs 3, 4)
+        // human (Fig. 4): τ_h = W_τh τ̂_ha − Ẑ_h x_m − w_zh
         ic.add(&block(
             &self.human_force,
             "tha_hat",
@@ -417,37 +549,8 @@ impl QcSystem {
             "z_zh",
             "human.uncertainty",
         )?)
-        .sum("tau_h", &["+tau_ha", "-fh", "-w_zh"])?
-        .add(&block(&m.friction, "d1_hat", "d1", "master.friction")?)
-        .sum("um_act", &["+u_m", "+d1"])?
-        .add(&gain(gears.nm, "um_act", "fm_act")?)
-        .sum("fm", &["+fm_act", "+tau_h"])?
-        .add(&gain(gears.nm, "xm", "qm")?)
-        .add(&block(
-            &m.position_noise,
-            "d2_hat",
-            "d2",
-            "master.position_noise",
-        )?)
-        .sum("y_m", &["+qm", "+d2"])?;
-        let fm_in = if let Some(wp) = &m.uncertainty {
-            ic.sum("fm_in", &["+fm", "+w_pm"])?.add(&block(
-                wp,
-                "fm",
-                "z_pm",
-                "master.uncertainty",
-            )?);
-            "fm_in"
-        } else {
-            "fm"
-        };
-        ic.add(&manipulator_block(
-            &m.plant,
-            fm_in,
-            ["xm", "vm", "am"],
-            "master.plant",
-        )?);
-        // environment and slave
+        .sum("tau_h", &["+tau_ha", "-fh", "-w_zh"])?;
+        // environment: τ_e = Ẑ_e x_s + w_ze
         ic.add(&impedance_block(
             &self.environment.nominal,
             ["xs", "vs", "as"],
@@ -460,36 +563,10 @@ impl QcSystem {
             "z_ze",
             "environment.uncertainty",
         )?)
-        .sum("tau_e", &["+fe", "+w_ze"])?
-        .add(&block(&s.friction, "d3_hat", "d3", "slave.friction")?)
-        .sum("us_act", &["+u_s", "+d3"])?
-        .add(&gain(gears.ns, "us_act", "fs_act")?)
-        .sum("fs", &["+fs_act", "-tau_e"])?
-        .add(&gain(
-            if s.sensor_at_actuator { gears.ns } else { 1.0 },
-            "xs",
-            "qs",
-        )?)
-        .add(&block(
-            &s.position_noise,
-            "d4_hat",
-            "d4",
-            "slave.position_noise",
-        )?)
-        .sum("y_s", &["+qs", "+d4"])?;
-        let fs_in = if let Some(wp) = &s.uncertainty {
-            ic.sum("fs_in", &["+fs", "+w_ps"])?
-                .add(&block(wp, "fs", "z_ps", "slave.uncertainty")?);
-            "fs_in"
-        } else {
-            "fs"
-        };
-        ic.add(&manipulator_block(
-            &s.plant,
-            fs_in,
-            ["xs", "vs", "as"],
-            "slave.plant",
-        )?);
+        .sum("tau_e", &["+fe", "+w_ze"])?;
+        // the manipulators (Fig. 3)
+        add_manipulator(&mut ic, m, gears.nm, &MASTER)?;
+        add_manipulator(&mut ic, s, gears.ns, &SLAVE)?;
         // force sensors
         if config.master_force() {
             ic.add(&block(
@@ -512,7 +589,7 @@ impl QcSystem {
         // performance outputs, eq. (8)
         match self.force_error {
             ForceError::Human => ic.sum("e_f", &["+tau_h", "-tau_e"])?,
-            ForceError::Actuator => ic.sum("e_f", &["+fm_act", "-tau_e"])?,
+            ForceError::Actuator => ic.sum("e_f", &["+fm_cmd", "-tau_e"])?,
         };
         ic.add(&block(&self.force_weight, "e_f", "z_f", "force_weight")?)
             .sum("e_p", &["+xm", "-xs"])?

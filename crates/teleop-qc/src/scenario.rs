@@ -59,6 +59,16 @@ pub struct DeviceSpec {
     pub control_weight: TfValue,
     /// `"actuator"` (default: an encoder behind the gear) or `"endpoint"`.
     pub sensor: Option<String>,
+    /// Where the friction acts: `"actuator"` (default: `N d₁` at the end point) or
+    /// `"endpoint"` (`d₁`).
+    pub friction_at: Option<String>,
+    /// Where the uncertainty acts: `"net"` (default: on the net force into the mechanism, eq.
+    /// (1) read literally) or `"actuator"` (on the actuator's force).
+    pub uncertainty_at: Option<String>,
+    /// `true`: `plant` is the model at gear ratio 1 with its inertia on the motor side, so the
+    /// end-point model is `plant / N²`; `false` (default): `plant` is the end-point model at
+    /// every gear ratio.
+    pub reflected_inertia: Option<bool>,
 }
 
 /// `[human]` / `[environment]`.
@@ -180,17 +190,21 @@ impl Ctx<'_> {
     }
 
     fn device(&self, table: &str, d: &DeviceSpec) -> Result<Manipulator, ScenarioError> {
-        let sensor_at_actuator = match d.sensor.as_deref() {
-            None | Some("actuator") => true,
-            Some("endpoint") => false,
-            Some(other) => {
-                return Err(self.err(
-                    table,
-                    "sensor",
-                    format!("must be \"actuator\" or \"endpoint\", got {other:?}"),
-                ))
-            }
+        let place = |key: &str, v: Option<&str>, default: bool, other: &str| match v {
+            None => Ok(default),
+            Some("actuator") => Ok(true),
+            Some(o) if o == other => Ok(false),
+            Some(o) => Err(self.err(
+                table,
+                key,
+                format!("must be \"actuator\" or \"{other}\", got {o:?}"),
+            )),
         };
+        let sensor_at_actuator = place("sensor", d.sensor.as_deref(), true, "endpoint")?;
+        let friction_at_actuator =
+            place("friction_at", d.friction_at.as_deref(), true, "endpoint")?;
+        let uncertainty_at_actuator =
+            place("uncertainty_at", d.uncertainty_at.as_deref(), false, "net")?;
         Ok(Manipulator {
             plant: self.tf(table, "plant", &d.plant)?,
             uncertainty: d
@@ -203,6 +217,9 @@ impl Ctx<'_> {
             force_noise: self.tf(table, "force_noise", &d.force_noise)?,
             control_weight: self.tf(table, "control_weight", &d.control_weight)?,
             sensor_at_actuator,
+            friction_at_actuator,
+            uncertainty_at_actuator,
+            reflected_inertia: d.reflected_inertia.unwrap_or(false),
         })
     }
 

@@ -10,7 +10,7 @@
 
 use num_complex::Complex64 as C64;
 use teleop_lti::Tf;
-use teleop_qc::case_study::case_study_system;
+use teleop_qc::case_study::{case_study_system, case_study_system_with, Reading};
 use teleop_qc::{Betas, Config, Gears, QcSystem};
 
 fn ev(t: &Tf, s: C64) -> C64 {
@@ -28,9 +28,10 @@ fn close(a: C64, b: C64, what: &str) {
     assert!(err < 1e-9, "{what}: {a} vs {b} (relative {err:e})");
 }
 
-/// The case study with a manipulator uncertainty added, so that every channel exists.
+/// The case study's plain reading with a manipulator uncertainty added (on the net force), so
+/// that every channel exists.
 fn system() -> QcSystem {
-    let mut s = case_study_system();
+    let mut s = case_study_system_with(&Reading::PLAIN);
     s.master.uncertainty = Some(Tf::continuous(&[0.02, 0.2], &[0.01, 1.0]).unwrap());
     s.slave.uncertainty = Some(Tf::continuous(&[0.3], &[1.0]).unwrap());
     s
@@ -160,7 +161,7 @@ fn every_channel_matches_the_hand_derivation() {
 
 #[test]
 fn configurations_choose_the_force_sensors_and_their_noise() {
-    let q = case_study_system();
+    let q = case_study_system_with(&Reading::PLAIN);
     let g = Gears { nm: 1.0, ns: 1.0 };
     for (c, ys, nw) in [
         (Config::FNone, vec!["y_m", "y_s"], 7),
@@ -205,4 +206,98 @@ fn bad_models_name_the_field() {
         bze: 1.0,
     };
     assert!(p.scaled(&bad).is_err());
+}
+
+/// The geared reading (the case study's default): `x = (P̂/N²)(N (u + d₁) + w_p + τ)`,
+/// `z_p = W_p N (u + d₁)`, `y = N x + d₂`; and the end-point variants of friction and encoder.
+#[test]
+fn the_geared_reading_reflects_the_inertia_and_puts_the_uncertainty_on_the_drive() {
+    let q = case_study_system();
+    assert!(q.master.reflected_inertia && q.master.uncertainty_at_actuator);
+    let g = Gears { nm: 0.3, ns: 4.0 };
+    let p = q.plant(Config::FNone, g).unwrap();
+    let sys = p.unit().system();
+    let mut ends = q.clone();
+    for m in [&mut ends.master, &mut ends.slave] {
+        m.friction_at_actuator = false;
+        m.sensor_at_actuator = false;
+    }
+    let pe = ends.plant(Config::FNone, g).unwrap();
+    let se_sys = pe.unit().system();
+    let (nm, ns) = (g.nm, g.ns);
+    for w in [0.3, 7.0, 120.0, 2500.0] {
+        let s = C64::new(0.0, w);
+        // the end-point mechanisms at these gears
+        let pm = ev(&q.master.plant, s) / (nm * nm);
+        let ps = ev(&q.slave.plant, s) / (ns * ns);
+        let (zh, ze) = (ev(&q.human.nominal, s), ev(&q.environment.nominal, s));
+        let sh = 1.0 / (1.0 + zh * pm);
+        let se = 1.0 / (1.0 + ze * ps);
+        let wpm = ev(q.master.uncertainty.as_ref().unwrap(), s);
+        let wps = ev(q.slave.uncertainty.as_ref().unwrap(), s);
+        let wd1 = ev(&q.master.friction, s);
+        let w1 = ev(&q.force_weight, s);
+        close(entry(sys, "u_m", "y_m", s), nm * nm * pm * sh, "u_m -> y_m");
+        close(entry(sys, "u_s", "y_s", s), ns * ns * ps * se, "u_s -> y_s");
+        // the uncertainty sees the drive's force only: no feedback through the mechanism
+        close(entry(sys, "u_m", "z_pm", s), wpm * nm, "u_m -> z_pm");
+        close(
+            entry(sys, "d1_hat", "z_pm", s),
+            wpm * nm * wd1,
+            "d1_hat -> z_pm",
+        );
+        close(entry(sys, "u_s", "z_ps", s), wps * ns, "u_s -> z_ps");
+        assert!(entry(sys, "w_pm", "z_pm", s).norm() < 1e-12);
+        assert!(entry(sys, "tha_hat", "z_pm", s).norm() < 1e-12);
+        // w_pm is a force at the end point: x_m = P_m S_h w_pm, τ_h = −Z_h x_m
+        close(entry(sys, "w_pm", "y_m", s), nm * pm * sh, "w_pm -> y_m");
+        close(
+            entry(sys, "w_pm", "z_f", s),
+            -w1 * zh * pm * sh,
+            "w_pm -> z_f",
+        );
+        // friction behind the gear: N_m d₁ at the end point
+        close(
+            entry(sys, "d1_hat", "y_m", s),
+            nm * nm * pm * sh * wd1,
+            "d1_hat -> y_m",
+        );
+        // friction and encoder at the end point: d₁ and x_m
+        close(
+            entry(se_sys, "d1_hat", "y_m", s),
+            pm * sh * wd1,
+            "end point d1_hat -> y_m",
+        );
+        close(
+            entry(se_sys, "u_m", "y_m", s),
+            nm * pm * sh,
+            "end point u_m -> y_m",
+        );
+        close(
+            entry(se_sys, "u_s", "y_s", s),
+            ns * ps * se,
+            "end point u_s -> y_s",
+        );
+        close(
+            entry(se_sys, "d1_hat", "z_pm", s),
+            wpm * wd1,
+            "end point d1_hat -> z_pm",
+        );
+    }
+}
+
+/// Eq. (26)'s weight as the text describes it: 20 % at low frequency, 40 % at high frequency,
+/// the corners at 5 and 10 Hz.
+#[test]
+fn the_manipulator_uncertainty_is_20_percent_below_5_hz_and_40_percent_above_10_hz() {
+    let w = teleop_qc::case_study::manipulator_uncertainty();
+    let at = |hz: f64| {
+        w.eval(C64::new(0.0, 2.0 * std::f64::consts::PI * hz))
+            .norm()
+    };
+    assert!((at(0.01) - 0.2).abs() < 1e-4);
+    assert!(at(5.0) > 0.2 && at(5.0) < 0.3, "{}", at(5.0));
+    assert!(at(10.0) > 0.3 && at(10.0) < 0.4, "{}", at(10.0));
+    assert!((at(1e4) - 0.4).abs() < 1e-3);
+    assert!(w.is_proper());
 }

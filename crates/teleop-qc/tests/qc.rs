@@ -2,7 +2,7 @@
 //! and stop, the scenario parser.
 
 use std::sync::atomic::AtomicBool;
-use teleop_qc::case_study::{case_study_system, case_study_tdpo};
+use teleop_qc::case_study::{case_study_system_with, case_study_tdpo, Reading};
 use teleop_qc::scenario::QcScenario;
 use teleop_qc::sweep::{best, cell_path, normalised, run_sweep, Grid};
 use teleop_qc::synthesis::{Analysis, HinfSynthesis, StaticDkSynthesis, Synthesis};
@@ -18,7 +18,7 @@ fn quick() -> QcOptions {
 
 #[test]
 fn mu_is_bounded_by_gamma_and_dk0_never_does_worse_than_hinf() {
-    let p = case_study_system()
+    let p = case_study_system_with(&Reading::PLAIN)
         .plant(Config::FNone, Gears { nm: 2.0, ns: 4.0 })
         .unwrap();
     let g = p.scaled(&case_study_tdpo().betas()).unwrap();
@@ -44,7 +44,7 @@ fn mu_is_bounded_by_gamma_and_dk0_never_does_worse_than_hinf() {
 
 #[test]
 fn feasibility_is_monotone_in_beta_and_types_follow_table_2() {
-    let q = case_study_system();
+    let q = case_study_system_with(&Reading::PLAIN);
     let s = HinfSynthesis::default();
     let an = Analysis::default();
     let p = q.plant(Config::FBoth, Gears { nm: 2.0, ns: 4.0 }).unwrap();
@@ -82,7 +82,7 @@ fn feasibility_is_monotone_in_beta_and_types_follow_table_2() {
 fn sweep_resumes_from_its_files_and_stops_on_the_flag() {
     let dir = std::env::temp_dir().join(format!("teleop-qc-sweep-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let sys = case_study_system();
+    let sys = case_study_system_with(&Reading::PLAIN);
     let tdpo = case_study_tdpo();
     let grid = Grid {
         configs: vec![Config::FBoth, Config::FMaster],
@@ -133,7 +133,7 @@ fn the_example_scenario_is_the_case_study() {
     .unwrap();
     let s = QcScenario::parse(&src).unwrap();
     assert_eq!(s.tdpo, case_study_tdpo());
-    let cs = case_study_system();
+    let cs = case_study_system_with(&Reading::PLAIN);
     let g = Gears { nm: 2.0, ns: 4.0 };
     let (a, b) = (
         s.system.plant(Config::FBoth, g).unwrap(),

@@ -12,7 +12,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use teleop_qc::case_study::{case_study_grid, case_study_system, case_study_tdpo};
+use teleop_qc::case_study::{case_study_grid, case_study_system_with, case_study_tdpo, Reading};
 use teleop_qc::scenario::QcScenario;
 use teleop_qc::sweep::{best, normalised, run_sweep, CellResult, Grid, SweepOutcome};
 use teleop_qc::synthesis::by_name;
@@ -28,6 +28,16 @@ pub struct QcArgs {
     /// Run seed 003's case study (§IV, Table III) instead of a scenario
     #[arg(long, conflicts_with = "scenario")]
     pub case_study: bool,
+    /// Reading of the case study's Fig. 3 (with --case-study): geared (default: the PHANTOM's
+    /// inertia reflected through the gear, encoder and friction on the motor, 20-40 %
+    /// uncertainty on the drive) or plain (no manipulator uncertainty, one end-point model)
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "geared",
+        requires = "case_study"
+    )]
+    pub reading: String,
     /// Gear ratios for both N_m and N_s, comma-separated (overrides the file's grid)
     #[arg(long, value_name = "LIST")]
     pub grid: Option<String>,
@@ -87,9 +97,23 @@ fn list(opt: &str, text: &str) -> Result<Vec<f64>, InputError> {
 /// The problem: system, TDPO, priority, grid (before the command-line overrides).
 fn problem(a: &QcArgs) -> Result<(String, QcSystem, teleop_qc::tdpo::Tdpo, Vec<Measure>, Grid)> {
     if a.case_study {
+        let Some(reading) = Reading::by_name(&a.reading) else {
+            return Err(InputError::new(
+                "--reading",
+                format!(
+                    "unknown reading {:?} (known: {})",
+                    a.reading,
+                    Reading::NAMES.join(", ")
+                ),
+            )
+            .into());
+        };
         return Ok((
-            "seed 003 case study (Table III, PHANTOM, silicone gel)".into(),
-            case_study_system(),
+            format!(
+                "seed 003 case study (Table III, PHANTOM, silicone gel; {} reading)",
+                a.reading
+            ),
+            case_study_system_with(&reading),
             case_study_tdpo(),
             vec![Measure::Force, Measure::Position],
             case_study_grid(),

@@ -7,7 +7,7 @@
 //! same sweep with its resumable output directory and heatmaps.
 
 use std::sync::atomic::AtomicBool;
-use teleop_qc::case_study::{case_study_grid, qc_case_study, PAPER_BEST_FORCE};
+use teleop_qc::case_study::{case_study_grid, qc_case_study, Reading, PAPER_BEST_FORCE};
 use teleop_qc::sweep::Grid;
 use teleop_qc::synthesis::{StaticDkSynthesis, Synthesis};
 use teleop_qc::tdpo::{FeasibilityType, Measure, QcOptions};
@@ -49,8 +49,16 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
     let synth = StaticDkSynthesis::default();
     // the registry's cancel flag is the sweep's stop flag
     let stop: &AtomicBool = control.cancel;
-    let r = qc_case_study(&grid, &synth, &qc_opts, None, stop, control.progress)
-        .map_err(|e| SimError::Invalid(e.to_string()))?;
+    let r = qc_case_study(
+        &Reading::default(),
+        &grid,
+        &synth,
+        &qc_opts,
+        None,
+        stop,
+        control.progress,
+    )
+    .map_err(|e| SimError::Invalid(e.to_string()))?;
     let mut report = Report::new(
         "qc-case-study",
         "seed 003 §IV: quantitative comparison of the PHANTOM teleoperator's sensory \
