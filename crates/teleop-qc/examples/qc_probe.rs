@@ -1,11 +1,20 @@
 //! Probe readings of seed 003's case study on a few gear cells (a development tool: the table of
-//! readings in docs/commands/qc.md was made with it).
-//!
-//! ```text
-//! cargo run --release -p teleop-qc --example qc_probe -- [flags] [--cells NM,NS;NM,NS] [--configs LIST]
-//! flags: --unc (manipulator uncertainty)  --unc-actuator  --sensor-endpoint  --friction-endpoint
-//!        --reflected  --ef-actuator  --synth hinf|dk0|dk  --tol TOL
-//! ```
+//! readings in docs/commands/qc.md was made with it). `--help` prints the flags.
+
+const USAGE: &str = "\
+qc_probe: Q_beta1 and the feasibility type of seed 003's case study on a few gear cells
+usage: cargo run --release -p teleop-qc --example qc_probe -- [FLAGS]
+  --unc                manipulator uncertainty 0.2 (s/10pi + 1)/(s/20pi + 1) on master and slave
+  --unc-actuator       ... on the drive's force (default: on the net force)
+  --reflected          end-point model P/N^2 (default: P at every gear ratio)
+  --sensor-endpoint    encoders at the end point (default: behind the gear)
+  --friction-endpoint  friction at the end point (default: behind the gear)
+  --ef-actuator        force error N_m u_m - tau_e (default: tau_h - tau_e)
+  --synth NAME         hinf, dk0 (default) or dk
+  --tol TOL            relative bisection tolerance (default 0.05)
+  --cells LIST         gear pairs NM,NS;NM,NS;... (default 0.1,0.4;2,4;10,0.4)
+  --configs LIST       FSLAVE,FBOTH,FNONE,FMASTER (default all)
+The geared reading of the case study is --unc --unc-actuator --reflected.";
 
 use rayon::prelude::*;
 use std::time::Instant;
@@ -17,6 +26,10 @@ use teleop_qc::{Config, ForceError, Gears};
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let has = |f: &str| args.iter().any(|a| a == f);
+    if has("--help") || has("-h") {
+        println!("{USAGE}");
+        return;
+    }
     let val = |f: &str| {
         args.iter()
             .position(|a| a == f)

@@ -3,15 +3,26 @@
 //!
 //! # The diagram
 //!
-//! Each manipulator (seed 003 eqs. (1)–(2), Fig. 3) is a nominal model `P̂` from the force at the
-//! end point to the end-point position, with an optional input-multiplicative uncertainty
-//! `P = P̂ (1 + W_p Δ_p)`. Its actuator works through a gear of ratio `N`: the actuator force `u`
-//! and the actuator-side friction `d₁ = W_d1 d̂₁` reach the end point as `N (u + d₁)`, and the
-//! position sensor reads the actuator-side position `N x` plus the quantisation noise
-//! `d₂ = W_d2 d̂₂` (an encoder behind the gear). So a larger `N` gives more force per unit of
-//! penalised actuator effort and a finer position resolution `d₂/N` at the end point, but more
-//! friction `N d₁` there — the trade-off of seed 003 §IV-C. (`P̂` is the same for every `N`:
-//! "gear ratios from 1/10 to 10 times the nominal transfer functions", §IV-C.)
+//! Each manipulator (seed 003 eqs. (1)–(2), Fig. 3) is a nominal model `P̂` from force to
+//! position with an optional multiplicative uncertainty `W_p Δ_p`. Its actuator works through a
+//! gear of ratio `N`: the actuator force `u` reaches the end point as `N u`. Fig. 3 is not in
+//! the paper's text, so where the other elements sit is a choice per [`Manipulator`]:
+//!
+//! * friction `d₁ = W_d1 d̂₁` behind the gear (`N (u + d₁)` at the end point) or at the end
+//!   point (`N u + d₁`) — [`Manipulator::friction_at_actuator`];
+//! * the encoder behind the gear, reading `N x + d₂` (end-point resolution `d₂/N`), or at the
+//!   end point, `x + d₂` — [`Manipulator::sensor_at_actuator`];
+//! * the uncertainty on the actuator's force, `f_a (1 + W_p Δ_p)` with `f_a` the drive's force
+//!   at the end point, or on the net force into the mechanism, `P̂ (1 + W_p Δ_p)(f_a + τ)` —
+//!   [`Manipulator::uncertainty_at_actuator`];
+//! * the mechanism `P̂` at every gear ratio, or `P̂/N²` when `P̂` is the unit-gear model of a
+//!   mechanism whose inertia and damping sit on the motor (`J θ̈ + b θ̇ = u + τ/N`, `x = θ/N`) —
+//!   [`Manipulator::reflected_inertia`].
+//!
+//! A larger `N` gives more end-point force per unit of penalised actuator effort and (encoder
+//! behind the gear) a finer end-point resolution, but (friction behind the gear) more friction
+//! and (reflected inertia) a heavier device at the end point — the trade-offs of seed 003
+//! §IV-C.
 //!
 //! The human (eq. (4), Fig. 4) pushes the master with `τ_h = τ_ha + τ_hp`, the active force
 //! `τ_ha = W_τh τ̂_ha` (eq. (6)) and the passive reaction `τ_hp = −Z_h x_m` with
@@ -22,8 +33,10 @@
 //!
 //! ```text
 //!   x_m = P_m (N_m (u_m + d₁) + τ_h),        x_s = P_s (N_s (u_s + d₃) − τ_e),
-//!   y_m = N_m x_m + d₂,   y_s = N_s x_s + d₄,   y_τh = τ_h + d_τh,   y_τe = τ_e + d_τe.
+//!   y_m = N_m x_m + d₂,   y_s = N_s x_s + d₄,   y_τh = τ_h + d_τh,   y_τe = τ_e + d_τe
 //! ```
+//!
+//! with everything behind the gear, no uncertainty and `P_m = P̂_m` (or `P̂_m/N_m²`).
 //!
 //! Impedances map position to force and may be improper (`Ẑ_h = 1.51 (0.05e-3 s² + 0.0219 s + 1)`
 //! in Table III): the manipulator blocks therefore output position, velocity and acceleration
