@@ -6,6 +6,8 @@ qc_probe: Q_beta1 and the feasibility type of seed 003's case study on a few gea
 usage: cargo run --release -p teleop-qc --example qc_probe -- [FLAGS]
   --unc                manipulator uncertainty 0.2 (s/10pi + 1)/(s/20pi + 1) on master and slave
   --unc-actuator       ... on the drive's force (default: on the net force)
+  --unc-printed        ... with eq. (26) as printed, 0.2 (s/10pi + 1)(s/20pi + 1), made proper by
+                       two poles at 1 kHz
   --reflected          end-point model P/N^2 (default: P at every gear ratio)
   --sensor-endpoint    encoders at the end point (default: behind the gear)
   --friction-endpoint  friction at the end point (default: behind the gear)
@@ -62,7 +64,18 @@ fn main() {
     let mut opts = QcOptions::default();
     opts.priority = vec![Measure::Force];
     opts.rel_tol = val("--tol").map(|t| t.parse().unwrap()).unwrap_or(0.05);
-    let sys = case_study_system_with(&r);
+    let mut sys = case_study_system_with(&r);
+    if has("--unc-printed") {
+        let wc = 2.0 * std::f64::consts::PI * 1000.0;
+        let (a, b) = (1.0 / (10.0 * std::f64::consts::PI), 1.0 / (20.0 * std::f64::consts::PI));
+        let w = teleop_lti::Tf::continuous(
+            &[0.2 * a * b, 0.2 * (a + b), 0.2],
+            &[1.0 / (wc * wc), 2.0 / wc, 1.0],
+        )
+        .expect("a proper weight");
+        sys.master.uncertainty = Some(w.clone());
+        sys.slave.uncertainty = Some(w);
+    }
     let tdpo = case_study_tdpo();
     println!("reading {r:?} synthesis {}", synth.name());
     let jobs: Vec<(Config, (f64, f64))> = configs
