@@ -67,7 +67,10 @@ fn main() {
     let mut sys = case_study_system_with(&r);
     if has("--unc-printed") {
         let wc = 2.0 * std::f64::consts::PI * 1000.0;
-        let (a, b) = (1.0 / (10.0 * std::f64::consts::PI), 1.0 / (20.0 * std::f64::consts::PI));
+        let (a, b) = (
+            1.0 / (10.0 * std::f64::consts::PI),
+            1.0 / (20.0 * std::f64::consts::PI),
+        );
         let w = teleop_lti::Tf::continuous(
             &[0.2 * a * b, 0.2 * (a + b), 0.2],
             &[1.0 / (wc * wc), 2.0 / wc, 1.0],

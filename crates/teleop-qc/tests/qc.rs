@@ -196,3 +196,68 @@ fn scenario_errors_name_line_and_key() {
         .unwrap_err();
     assert_eq!(e.key, "weights.human_force");
 }
+
+/// The example scenario with the geared reading's keys (docs/commands/qc.md) is the case study's
+/// default system; bad placement values name their key.
+#[test]
+fn the_geared_reading_is_a_scenario_away() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/qc_phantom.toml"
+    ))
+    .unwrap();
+    let keys = "uncertainty = { num = [0.006366197723675814, 0.2], den = [0.015915494309189534, \
+                1.0] }\nuncertainty_at = \"actuator\"\nreflected_inertia = true\n\
+                friction_at = \"actuator\"\n";
+    let geared = src
+        .replace("[master]\n", &format!("[master]\n{keys}"))
+        .replace("[slave]\n", &format!("[slave]\n{keys}"));
+    let s = QcScenario::parse(&geared).unwrap();
+    let cs = teleop_qc::case_study::case_study_system();
+    for (a, b) in [(&s.system.master, &cs.master), (&s.system.slave, &cs.slave)] {
+        assert!(a.reflected_inertia && a.uncertainty_at_actuator && a.friction_at_actuator);
+        assert!(a.sensor_at_actuator);
+        let (wa, wb) = (
+            a.uncertainty.as_ref().unwrap(),
+            b.uncertainty.as_ref().unwrap(),
+        );
+        for w in [0.1, 31.4, 1e4] {
+            let x = num_complex::Complex64::new(0.0, w);
+            assert!((wa.eval(x) - wb.eval(x)).norm() < 1e-12);
+        }
+    }
+    let g = Gears { nm: 0.4, ns: 6.0 };
+    let (a, b) = (
+        s.system.plant(Config::FNone, g).unwrap(),
+        cs.plant(Config::FNone, g).unwrap(),
+    );
+    let x = num_complex::Complex64::new(0.0, 20.0);
+    let (ha, hb) = (
+        a.unit().system().eval(x).unwrap(),
+        b.unit().system().eval(x).unwrap(),
+    );
+    assert_eq!(ha.nrows(), hb.nrows());
+    for i in 0..ha.nrows() {
+        for j in 0..ha.ncols() {
+            assert!((ha[(i, j)] - hb[(i, j)]).norm() <= 1e-9 * (1.0 + hb[(i, j)].norm()));
+        }
+    }
+    for (key, bad) in [
+        ("master.uncertainty_at", "uncertainty_at = \"drive\""),
+        ("master.friction_at", "friction_at = \"motor\""),
+    ] {
+        let line = bad.split(" =").next().unwrap();
+        let src_bad = geared.replacen(&format!("{line} = \"actuator\""), bad, 1);
+        assert_ne!(src_bad, geared);
+        let e = QcScenario::parse(&src_bad).unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    let e = QcScenario::parse(&geared.replacen(
+        "reflected_inertia = true",
+        "reflected_inertia = \"yes\"",
+        1,
+    ))
+    .unwrap_err();
+    assert!(e.key.contains("reflected_inertia"), "{e}");
+}

@@ -31,13 +31,8 @@ pub struct QcArgs {
     /// Reading of the case study's Fig. 3 (with --case-study): geared (default: the PHANTOM's
     /// inertia reflected through the gear, encoder and friction on the motor, 20-40 %
     /// uncertainty on the drive) or plain (no manipulator uncertainty, one end-point model)
-    #[arg(
-        long,
-        value_name = "NAME",
-        default_value = "geared",
-        requires = "case_study"
-    )]
-    pub reading: String,
+    #[arg(long, value_name = "NAME")]
+    pub reading: Option<String>,
     /// Gear ratios for both N_m and N_s, comma-separated (overrides the file's grid)
     #[arg(long, value_name = "LIST")]
     pub grid: Option<String>,
@@ -97,27 +92,32 @@ fn list(opt: &str, text: &str) -> Result<Vec<f64>, InputError> {
 /// The problem: system, TDPO, priority, grid (before the command-line overrides).
 fn problem(a: &QcArgs) -> Result<(String, QcSystem, teleop_qc::tdpo::Tdpo, Vec<Measure>, Grid)> {
     if a.case_study {
-        let Some(reading) = Reading::by_name(&a.reading) else {
+        let name = a.reading.as_deref().unwrap_or("geared");
+        let Some(reading) = Reading::by_name(name) else {
             return Err(InputError::new(
                 "--reading",
                 format!(
-                    "unknown reading {:?} (known: {})",
-                    a.reading,
+                    "unknown reading {name:?} (known: {})",
                     Reading::NAMES.join(", ")
                 ),
             )
             .into());
         };
         return Ok((
-            format!(
-                "seed 003 case study (Table III, PHANTOM, silicone gel; {} reading)",
-                a.reading
-            ),
+            format!("seed 003 case study (Table III, PHANTOM, silicone gel; {name} reading)"),
             case_study_system_with(&reading),
             case_study_tdpo(),
             vec![Measure::Force, Measure::Position],
             case_study_grid(),
         ));
+    }
+    if a.reading.is_some() {
+        return Err(InputError::new(
+            "--reading",
+            "is a reading of the case study: use it with --case-study (a scenario file states its \
+             placements itself)",
+        )
+        .into());
     }
     let Some(path) = &a.scenario else {
         return Err(InputError::new("SCENARIO", "give a scenario file or --case-study").into());

@@ -27,7 +27,8 @@ pub fn entry() -> Entry {
 }
 
 /// The quick version: every configuration at the paper's FSLAVE/FNONE optimum (2, 4), the
-/// force measure only, a coarse bisection (the reduced problem of `teleop-qc`'s fast test).
+/// force measure only, a coarse bisection (in the default reading FNONE is type 2 there with
+/// dk0: it reports no type-1 cell).
 fn quick_problem() -> (Grid, QcOptions) {
     let grid = Grid {
         configs: Config::ALL.to_vec(),
@@ -145,11 +146,12 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
     report.tables.push(types);
     report.interrupted = r.outcome.interrupted;
     report.notes.push(
-        "The ordering FBOTH < FMASTER < FSLAVE <= FNONE is the paper's; FBOTH's magnitude is \
-         within a factor 2 of the paper's 0.02 N, the other three come out several times lower \
-         (the case study gives the manipulators no uncertainty, so the controller infers contact \
-         forces from actuator effort through the exact PHANTOM model): docs/seed-notes.md, \
-         seed 003."
+        "Default (geared) reading of Fig. 3: the PHANTOM's inertia reflected through the gear, \
+         encoder and friction on the motor, sec. V's 20-40 % uncertainty on the drive. Over the \
+         full grid the best errors come out in the paper's order FBOTH < FMASTER < FSLAVE < \
+         FNONE, each within a factor 2 of the paper's; the feasibility regions differ at small \
+         master gear ratios and there is no type 3 (docs/commands/qc.md, docs/seed-notes.md, \
+         seed 003)."
             .into(),
     );
     if opts.quick {
