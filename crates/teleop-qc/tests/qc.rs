@@ -108,7 +108,11 @@ fn sweep_resumes_from_its_files_and_stops_on_the_flag() {
     // resumed, even with the stop flag set: loaded cells need no work
     let r2 = run_sweep(&sys, &tdpo, &grid, &s, &o, Some(&dir), &stopped, &|_, _| {}).unwrap();
     assert_eq!(r2.loaded, 2);
-    assert_eq!(r2.cells, r1.cells);
+    // what is loaded is what was stored (serde_json's parser may round the last digit of a
+    // float differently from the computation, so compare with the stored text re-read)
+    let stored: Vec<teleop_qc::sweep::CellResult> =
+        serde_json::from_str(&serde_json::to_string(&r1.cells).unwrap()).unwrap();
+    assert_eq!(r2.cells, stored);
     // another TDPO has another fingerprint: recomputed, not loaded
     let mut other = tdpo;
     other.b2 = 0.5;
