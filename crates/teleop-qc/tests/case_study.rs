@@ -20,6 +20,21 @@ fn fast_options() -> QcOptions {
     o
 }
 
+/// The case study in `reading` on `grid` with dk0 synthesis, no output directory.
+fn sweep(reading: &Reading, grid: &Grid, opts: &QcOptions) -> CaseStudyReport {
+    let stop = AtomicBool::new(false);
+    qc_case_study(
+        reading,
+        grid,
+        &StaticDkSynthesis::default(),
+        opts,
+        None,
+        &stop,
+        &|_, _| {},
+    )
+    .unwrap()
+}
+
 fn kind_at(r: &CaseStudyReport, c: Config, nm: f64, ns: f64) -> Option<FeasibilityType> {
     cell(r, c, nm, ns).kind()
 }
@@ -72,17 +87,7 @@ fn reduced_case_study_reproduces_the_ordering_magnitudes_and_feasibility_bands()
         nm: vec![0.2, 1.0, 4.0],
         ns: vec![0.2, 0.6, 2.0],
     };
-    let stop = AtomicBool::new(false);
-    let r = qc_case_study(
-        &Reading::default(),
-        &grid,
-        &StaticDkSynthesis::default(),
-        &fast_options(),
-        None,
-        &stop,
-        &|_, _| {},
-    )
-    .unwrap();
+    let r = sweep(&Reading::default(), &grid, &fast_options());
     for c in &r.outcome.cells {
         assert!(c.error.is_none(), "{:?}", c.error);
         // no type 3: the drive's uncertainty never reaches the uncontrolled loop (K = 0 is
@@ -146,17 +151,7 @@ fn the_plain_reading_makes_the_sensorless_errors_too_small() {
         nm: vec![2.0],
         ns: vec![4.0],
     };
-    let stop = AtomicBool::new(false);
-    let plain = qc_case_study(
-        &Reading::PLAIN,
-        &grid,
-        &StaticDkSynthesis::default(),
-        &fast_options(),
-        None,
-        &stop,
-        &|_, _| {},
-    )
-    .unwrap();
+    let plain = sweep(&Reading::PLAIN, &grid, &fast_options());
     let none = best_q(&plain, Config::FNone);
     let master = best_q(&plain, Config::FMaster);
     eprintln!("plain: FMASTER {master} FNONE {none}");
@@ -167,20 +162,10 @@ fn the_plain_reading_makes_the_sensorless_errors_too_small() {
 #[test]
 #[ignore = "the full 4 x 10 x 10 sweep: minutes in release"]
 fn full_case_study_matches_the_paper_qualitatively() {
-    let stop = AtomicBool::new(false);
     let grid = case_study_grid();
     let mut o = QcOptions::default();
     o.priority = vec![Measure::Force, Measure::Position];
-    let r = qc_case_study(
-        &Reading::default(),
-        &grid,
-        &StaticDkSynthesis::default(),
-        &o,
-        None,
-        &stop,
-        &|_, _| {},
-    )
-    .unwrap();
+    let r = sweep(&Reading::default(), &grid, &o);
     eprintln!("{} cells in {:.1} s", r.outcome.cells.len(), r.seconds);
     check_best_errors(&r);
     for c in &r.outcome.cells {
