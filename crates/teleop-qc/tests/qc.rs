@@ -2,7 +2,7 @@
 //! and stop, the scenario parser.
 
 use std::sync::atomic::AtomicBool;
-use teleop_qc::case_study::{case_study_system, case_study_tdpo};
+use teleop_qc::case_study::{case_study_system_with, case_study_tdpo, Reading};
 use teleop_qc::scenario::QcScenario;
 use teleop_qc::sweep::{best, cell_path, normalised, run_sweep, Grid};
 use teleop_qc::synthesis::{Analysis, HinfSynthesis, StaticDkSynthesis, Synthesis};
@@ -18,7 +18,7 @@ fn quick() -> QcOptions {
 
 #[test]
 fn mu_is_bounded_by_gamma_and_dk0_never_does_worse_than_hinf() {
-    let p = case_study_system()
+    let p = case_study_system_with(&Reading::PLAIN)
         .plant(Config::FNone, Gears { nm: 2.0, ns: 4.0 })
         .unwrap();
     let g = p.scaled(&case_study_tdpo().betas()).unwrap();
@@ -44,7 +44,7 @@ fn mu_is_bounded_by_gamma_and_dk0_never_does_worse_than_hinf() {
 
 #[test]
 fn feasibility_is_monotone_in_beta_and_types_follow_table_2() {
-    let q = case_study_system();
+    let q = case_study_system_with(&Reading::PLAIN);
     let s = HinfSynthesis::default();
     let an = Analysis::default();
     let p = q.plant(Config::FBoth, Gears { nm: 2.0, ns: 4.0 }).unwrap();
@@ -82,7 +82,7 @@ fn feasibility_is_monotone_in_beta_and_types_follow_table_2() {
 fn sweep_resumes_from_its_files_and_stops_on_the_flag() {
     let dir = std::env::temp_dir().join(format!("teleop-qc-sweep-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let sys = case_study_system();
+    let sys = case_study_system_with(&Reading::PLAIN);
     let tdpo = case_study_tdpo();
     let grid = Grid {
         configs: vec![Config::FBoth, Config::FMaster],
@@ -108,7 +108,11 @@ fn sweep_resumes_from_its_files_and_stops_on_the_flag() {
     // resumed, even with the stop flag set: loaded cells need no work
     let r2 = run_sweep(&sys, &tdpo, &grid, &s, &o, Some(&dir), &stopped, &|_, _| {}).unwrap();
     assert_eq!(r2.loaded, 2);
-    assert_eq!(r2.cells, r1.cells);
+    // what is loaded is what was stored (serde_json's parser may round the last digit of a
+    // float differently from the computation, so compare with the stored text re-read)
+    let stored: Vec<teleop_qc::sweep::CellResult> =
+        serde_json::from_str(&serde_json::to_string(&r1.cells).unwrap()).unwrap();
+    assert_eq!(r2.cells, stored);
     // another TDPO has another fingerprint: recomputed, not loaded
     let mut other = tdpo;
     other.b2 = 0.5;
@@ -133,7 +137,7 @@ fn the_example_scenario_is_the_case_study() {
     .unwrap();
     let s = QcScenario::parse(&src).unwrap();
     assert_eq!(s.tdpo, case_study_tdpo());
-    let cs = case_study_system();
+    let cs = case_study_system_with(&Reading::PLAIN);
     let g = Gears { nm: 2.0, ns: 4.0 };
     let (a, b) = (
         s.system.plant(Config::FBoth, g).unwrap(),
@@ -195,4 +199,69 @@ fn scenario_errors_name_line_and_key() {
     let e = QcScenario::parse(&src.replace("den = [1.0, 31.41592653589793]", "den = [0.0]"))
         .unwrap_err();
     assert_eq!(e.key, "weights.human_force");
+}
+
+/// The example scenario with the geared reading's keys (docs/commands/qc.md) is the case study's
+/// default system; bad placement values name their key.
+#[test]
+fn the_geared_reading_is_a_scenario_away() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/qc_phantom.toml"
+    ))
+    .unwrap();
+    let keys = "uncertainty = { num = [0.006366197723675814, 0.2], den = [0.015915494309189534, \
+                1.0] }\nuncertainty_at = \"actuator\"\nreflected_inertia = true\n\
+                friction_at = \"actuator\"\n";
+    let geared = src
+        .replace("[master]\n", &format!("[master]\n{keys}"))
+        .replace("[slave]\n", &format!("[slave]\n{keys}"));
+    let s = QcScenario::parse(&geared).unwrap();
+    let cs = teleop_qc::case_study::case_study_system();
+    for (a, b) in [(&s.system.master, &cs.master), (&s.system.slave, &cs.slave)] {
+        assert!(a.reflected_inertia && a.uncertainty_at_actuator && a.friction_at_actuator);
+        assert!(a.sensor_at_actuator);
+        let (wa, wb) = (
+            a.uncertainty.as_ref().unwrap(),
+            b.uncertainty.as_ref().unwrap(),
+        );
+        for w in [0.1, 31.4, 1e4] {
+            let x = num_complex::Complex64::new(0.0, w);
+            assert!((wa.eval(x) - wb.eval(x)).norm() < 1e-12);
+        }
+    }
+    let g = Gears { nm: 0.4, ns: 6.0 };
+    let (a, b) = (
+        s.system.plant(Config::FNone, g).unwrap(),
+        cs.plant(Config::FNone, g).unwrap(),
+    );
+    let x = num_complex::Complex64::new(0.0, 20.0);
+    let (ha, hb) = (
+        a.unit().system().eval(x).unwrap(),
+        b.unit().system().eval(x).unwrap(),
+    );
+    assert_eq!(ha.nrows(), hb.nrows());
+    for i in 0..ha.nrows() {
+        for j in 0..ha.ncols() {
+            assert!((ha[(i, j)] - hb[(i, j)]).norm() <= 1e-9 * (1.0 + hb[(i, j)].norm()));
+        }
+    }
+    for (key, bad) in [
+        ("master.uncertainty_at", "uncertainty_at = \"drive\""),
+        ("master.friction_at", "friction_at = \"motor\""),
+    ] {
+        let line = bad.split(" =").next().unwrap();
+        let src_bad = geared.replacen(&format!("{line} = \"actuator\""), bad, 1);
+        assert_ne!(src_bad, geared);
+        let e = QcScenario::parse(&src_bad).unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    let e = QcScenario::parse(&geared.replacen(
+        "reflected_inertia = true",
+        "reflected_inertia = \"yes\"",
+        1,
+    ))
+    .unwrap_err();
+    assert!(e.key.contains("reflected_inertia"), "{e}");
 }

@@ -7,7 +7,7 @@
 //! same sweep with its resumable output directory and heatmaps.
 
 use std::sync::atomic::AtomicBool;
-use teleop_qc::case_study::{case_study_grid, qc_case_study, PAPER_BEST_FORCE};
+use teleop_qc::case_study::{case_study_grid, qc_case_study, Reading, PAPER_BEST_FORCE};
 use teleop_qc::sweep::Grid;
 use teleop_qc::synthesis::{StaticDkSynthesis, Synthesis};
 use teleop_qc::tdpo::{FeasibilityType, Measure, QcOptions};
@@ -28,7 +28,8 @@ pub fn entry() -> Entry {
 }
 
 /// The quick version: every configuration at the paper's FSLAVE/FNONE optimum (2, 4), the
-/// force measure only, a coarse bisection (the reduced problem of `teleop-qc`'s fast test).
+/// force measure only, a coarse bisection (in the default reading FNONE is type 2 there with
+/// dk0: it reports no type-1 cell).
 fn quick_problem() -> (Grid, QcOptions) {
     let grid = Grid {
         configs: Config::ALL.to_vec(),
@@ -50,8 +51,16 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
     let synth = StaticDkSynthesis::default();
     // the registry's cancel flag is the sweep's stop flag
     let stop: &AtomicBool = control.cancel;
-    let r = qc_case_study(&grid, &synth, &qc_opts, None, stop, control.progress)
-        .map_err(|e| SimError::Invalid(e.to_string()))?;
+    let r = qc_case_study(
+        &Reading::default(),
+        &grid,
+        &synth,
+        &qc_opts,
+        None,
+        stop,
+        control.progress,
+    )
+    .map_err(|e| SimError::Invalid(e.to_string()))?;
     let mut report = Report::new(
         "qc-case-study",
         "seed 003 §IV: quantitative comparison of the PHANTOM teleoperator's sensory \
@@ -138,11 +147,12 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
     report.tables.push(types);
     report.interrupted = r.outcome.interrupted;
     report.notes.push(
-        "The ordering FBOTH < FMASTER < FSLAVE <= FNONE is the paper's; FBOTH's magnitude is \
-         within a factor 2 of the paper's 0.02 N, the other three come out several times lower \
-         (the case study gives the manipulators no uncertainty, so the controller infers contact \
-         forces from actuator effort through the exact PHANTOM model): docs/seed-notes.md, \
-         seed 003."
+        "Default (geared) reading of Fig. 3: the PHANTOM's inertia reflected through the gear, \
+         encoder and friction on the motor, sec. V's 20-40 % uncertainty on the drive. Over the \
+         full grid the best errors come out in the paper's order FBOTH < FMASTER < FSLAVE < \
+         FNONE, each within a factor 2 of the paper's; the feasibility regions differ at small \
+         master gear ratios and there is no type 3 (docs/commands/qc.md, docs/seed-notes.md, \
+         seed 003)."
             .into(),
     );
     if opts.quick {
