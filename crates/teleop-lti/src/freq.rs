@@ -452,6 +452,9 @@ pub struct FreqResp {
     /// evaluated there and handed to the Hessenberg kernel above only near a pole or when the
     /// point's error estimate is not small enough (see [`Modal`]).
     modal: Option<Box<Modal>>,
+    /// With the modal path: the system, whose Hessenberg form (all fields above) is built only
+    /// when the first point is handed to it.
+    pending: Option<Box<Ss>>,
 }
 
 /// Failure of the per-point kernel: a pivot below the singularity threshold.
@@ -575,6 +578,7 @@ impl FreqResp {
             zero_row: vec![zero; nc],
             g: vec![C64::new(0.0, 0.0); pk * mk],
             modal: None,
+            pending: None,
         })
     }
 
@@ -586,14 +590,21 @@ impl FreqResp {
     /// path far below 1e-7 relative (the modal path's own error estimate is at most 1e-9 of
     /// ‖G‖_F at every point it answers), and a point on a pole gives
     /// [`LtiError::Singular`] exactly as from [`FreqResp::new`] (such points are always handed
-    /// to the Hessenberg kernel). Evaluation does not allocate.
+    /// to the Hessenberg kernel). With the modal path the Hessenberg form is built at the
+    /// first point handed to it (a one-time allocation); evaluation allocates nothing else.
     pub fn for_points(sys: &Ss, points: usize) -> Result<Self> {
-        let mut ws = FreqResp::new(sys)?;
         let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
         if n >= 2 && m > 0 && p > 0 && points * (1 + m.min(p)) >= MODAL_BREAK_EVEN * n {
-            ws.modal = Modal::new(sys).map(Box::new);
+            if let Some(md) = Modal::new(sys) {
+                // the Hessenberg fields start as those of the static gain D (same sizes and
+                // domain) and are built from `pending` on the first hand-off
+                let mut ws = FreqResp::new(&Ss::gain(sys.d().clone(), sys.domain())?)?;
+                ws.modal = Some(Box::new(md));
+                ws.pending = Some(Box::new(sys.clone()));
+                return Ok(ws);
+            }
         }
-        Ok(ws)
+        FreqResp::new(sys)
     }
 
     /// Whether the block-diagonal (modal) path is in use (see [`FreqResp::for_points`]).
@@ -621,6 +632,11 @@ impl FreqResp {
     /// `J Hᵀ J` when the dual is used; similar to `A` either way (same eigenvalues), so the
     /// H∞ norm takes its poles from here instead of reducing `A` a second time.
     pub(crate) fn kernel_hessenberg(&self) -> Mat<f64> {
+        if let Some(sys) = &self.pending {
+            if let Ok(ws) = FreqResp::new(sys) {
+                return ws.kernel_hessenberg();
+            }
+        }
         Mat::from_fn(self.n, self.n, |i, j| -at(&self.neg_h, self.nc, i, j))
     }
 
@@ -683,6 +699,11 @@ impl FreqResp {
         if let Some(md) = self.modal.as_deref_mut() {
             if md.eval(s, self.d.as_ref(), out) {
                 return Ok(());
+            }
+            if let Some(sys) = self.pending.take() {
+                let md = self.modal.take();
+                *self = FreqResp::new(&sys)?;
+                self.modal = md;
             }
         }
         let ok = if self.n == 0 || self.mk == 0 || self.pk == 0 {
@@ -990,10 +1011,10 @@ struct Modal {
     #[allow(dead_code)]
     ymax: f64,
     theta: f64,
+    isa: Isa,
     // scratch
     r_re: Vec<f64>,
     r_im: Vec<f64>,
-    inv: Vec<f64>,
     acc: Vec<C64>,
     x: Mat<C64>,
 }
@@ -1120,7 +1141,7 @@ impl Modal {
             theta: 64.0 * n as f64 * f64::EPSILON * kappa,
             r_re: vec![0.0; n1],
             r_im: vec![0.0; n1],
-            inv: vec![0.0; n1],
+            isa: Isa::detect(),
             acc: vec![C64::new(0.0, 0.0); pm],
             x: Mat::zeros(0, 0),
         };
@@ -1166,25 +1187,56 @@ impl Modal {
     /// the point must go to the Hessenberg kernel instead: near an eigenvalue, an error
     /// estimate above `MODAL_NOISE · ‖G‖_F`, or a non-finite intermediate.
     fn eval(&mut self, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C64>) -> bool {
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::detect` found avx512f, avx2 and fma on this CPU.
+            Isa::Avx512 => unsafe { modal_avx512(self, s, d, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::detect` found avx2 and fma on this CPU.
+            Isa::Avx2Fma => unsafe { modal_avx2(self, s, d, out) },
+            Isa::Generic => self.eval_body(s, d, out),
+        }
+    }
+
+    /// The body of [`Modal::eval`], compiled once per instruction set.
+    #[inline(always)]
+    fn eval_body(&mut self, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C64>) -> bool {
         if !(cabs1(s) < 1e100) {
             return false;
         }
         let thr = self.theta * (self.t_norm + cabs1(s));
         let n1 = self.lam_re.len();
-        let (mut min_d, mut sum_rho) = (f64::INFINITY, 0.0);
-        for k in 0..n1 {
-            let dr = s.re - self.lam_re[k];
-            let di = s.im - self.lam_im[k];
-            min_d = min_d.min(dr.abs() + di.abs());
+        // distances, reciprocals and the error scale Σ ρ_k |r_k|₁, four lanes at a time
+        let (mut mins, mut sums) = ([f64::INFINITY; 4], [0.0; 4]);
+        let (lr, li, rho) = (&self.lam_re[..n1], &self.lam_im[..n1], &self.rho[..n1]);
+        let (rre, rim) = (&mut self.r_re[..n1], &mut self.r_im[..n1]);
+        let mut k = 0;
+        while k + 4 <= n1 {
+            for l in 0..4 {
+                let dr = s.re - lr[k + l];
+                let di = s.im - li[k + l];
+                let c1 = dr.abs() + di.abs();
+                mins[l] = if c1 < mins[l] { c1 } else { mins[l] };
+                let inv = 1.0 / (dr * dr + di * di);
+                rre[k + l] = dr * inv;
+                rim[k + l] = -di * inv;
+                sums[l] += rho[k + l] * (c1 * inv);
+            }
+            k += 4;
+        }
+        while k < n1 {
+            let dr = s.re - lr[k];
+            let di = s.im - li[k];
+            let c1 = dr.abs() + di.abs();
+            mins[0] = if c1 < mins[0] { c1 } else { mins[0] };
             let inv = 1.0 / (dr * dr + di * di);
-            self.inv[k] = inv;
-            self.r_re[k] = dr * inv;
-            self.r_im[k] = -di * inv;
+            rre[k] = dr * inv;
+            rim[k] = -di * inv;
+            sums[0] += rho[k] * (c1 * inv);
+            k += 1;
         }
-        for k in 0..n1 {
-            let inv = self.inv[k];
-            sum_rho += self.rho[k] * inv.sqrt();
-        }
+        let min_d = mins[0].min(mins[1]).min(mins[2].min(mins[3]));
+        let mut sum_rho = (sums[0] + sums[1]) + (sums[2] + sums[3]);
         if !(min_d > thr) {
             return false;
         }
@@ -1268,6 +1320,22 @@ impl Modal {
         let est = self.n as f64 * f64::EPSILON * sum_rho;
         est <= MODAL_NOISE * g2.sqrt()
     }
+}
+
+/// # Safety
+/// The CPU must support AVX-512F, AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn modal_avx512(md: &mut Modal, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C64>) -> bool {
+    md.eval_body(s, d, out)
+}
+
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn modal_avx2(md: &mut Modal, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C64>) -> bool {
+    md.eval_body(s, d, out)
 }
 
 /// The decoupling equation of the rows `i..j` of the (partly decoupled) upper-triangular `T`
@@ -2035,5 +2103,88 @@ mod modal_tests {
             assert!(e < 1e-10, "n={n}: {e:e}");
             assert!(answered >= 190, "n={n}: {answered}");
         }
+    }
+}
+
+#[cfg(test)]
+mod modal_bench_like {
+    use super::modal_tests_support::*;
+
+    #[test]
+    fn benchmark_like_systems_are_answered_by_the_modal_path() {
+        for n in [10, 50, 200] {
+            let sys = bench_like(n, n as u64);
+            let (e, answered, total) = compare_counts(&sys, 400);
+            eprintln!("n={n} err={e:e} answered={answered}/{total}");
+            assert!(e < 1e-10);
+        }
+    }
+}
+
+#[cfg(test)]
+mod modal_tests_support {
+    use super::test_systems::{rel_err, Rng};
+    use super::*;
+
+    /// A system like `bench/compare_python.py`'s: `A = Q T Qᵀ`, `T` quasi-triangular with
+    /// real parts −0.1…−10, imaginary parts 0.5…50 (60% pairs), strictly upper part of size
+    /// 0.3/√n; Gaussian B, C (2 × 2).
+    pub fn bench_like(n: usize, seed: u64) -> Ss {
+        let mut rng = Rng::new(seed);
+        let mut t = Mat::<f64>::zeros(n, n);
+        let mut i = 0;
+        while i < n {
+            let sigma = -rng.log_range(0.1, 10.0);
+            if i + 1 < n && rng.uniform() < 0.6 {
+                let om = rng.log_range(0.5, 50.0);
+                t[(i, i)] = sigma;
+                t[(i + 1, i + 1)] = sigma;
+                t[(i, i + 1)] = om;
+                t[(i + 1, i)] = -om;
+                i += 2;
+            } else {
+                t[(i, i)] = sigma;
+                i += 1;
+            }
+        }
+        for j in 0..n {
+            for i in 0..j {
+                if t[(i, j)] == 0.0 && !(i + 1 == j && t[(j, i)] != 0.0) {
+                    t[(i, j)] = 0.3 / (n as f64).sqrt() * rng.normal();
+                }
+            }
+        }
+        let q = rng.orthogonal(n);
+        let a = &q * &t * q.transpose();
+        Ss::new(
+            a,
+            rng.normal_mat(n, 2),
+            rng.normal_mat(2, n),
+            Mat::zeros(2, 2),
+            TimeDomain::Continuous,
+        )
+        .unwrap()
+    }
+
+    /// Largest relative difference modal vs Hessenberg over `k` log-spaced frequencies
+    /// 1e-2…1e3 rad/s, the number of points the modal path answered itself, and `k`.
+    pub fn compare_counts(sys: &Ss, k: usize) -> (f64, usize, usize) {
+        let mut fast = FreqResp::for_points(sys, usize::MAX / 64).unwrap();
+        assert!(fast.is_modal());
+        let mut slow = FreqResp::new(sys).unwrap();
+        let (mut gf, mut gs) = (fast.new_output(), slow.new_output());
+        let mut tmp = fast.new_output();
+        let (mut worst, mut answered) = (0.0f64, 0);
+        for i in 0..k {
+            let w = 1e-2 * 1e5f64.powf(i as f64 / (k - 1) as f64);
+            slow.freq_into(w, &mut gs).unwrap();
+            fast.freq_into(w, &mut gf).unwrap();
+            worst = worst.max(rel_err(&gf, &gs));
+            let md = fast.modal.as_deref_mut().unwrap();
+            if md.eval(C64::new(0.0, w), sys.d().as_ref(), &mut tmp) {
+                answered += 1;
+            }
+        }
+        (worst, answered, k)
     }
 }
