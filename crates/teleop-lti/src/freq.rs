@@ -1023,6 +1023,17 @@ impl Modal {
     /// The modal form of `sys`, or `None` when it is not well enough conditioned (or the
     /// Schur form fails): then the Hessenberg path is used.
     fn new(sys: &Ss) -> Option<Modal> {
+        match Isa::detect() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::detect` found avx2 and fma on this CPU.
+            Isa::Avx512 | Isa::Avx2Fma => unsafe { modal_new_avx2(sys) },
+            Isa::Generic => Modal::new_body(sys),
+        }
+    }
+
+    /// The body of [`Modal::new`], compiled once per instruction set.
+    #[inline(always)]
+    fn new_body(sys: &Ss) -> Option<Modal> {
         let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
         let (ab, t) = balance(sys.a().as_ref());
         let bb = Mat::from_fn(n, m, |i, j| sys.b()[(i, j)] / t[i]);
@@ -1032,8 +1043,10 @@ impl Modal {
         if !t_norm.is_finite() {
             return None;
         }
-        // column-major copy of T; the Y of each decoupled block overwrites its T₁₂
+        // column-major copy of T, where the Y of each decoupled block overwrites its T₁₂, and
+        // a row-major copy of the original for the decoupling equations
         let mut tc: Vec<C64> = (0..n * n).map(|k| tm[(k % n, k / n)]).collect();
+        let tr: Vec<C64> = (0..n * n).map(|k| tm[(k / n, k % n)]).collect();
         let tiny = f64::EPSILON * t_norm.max(f64::MIN_POSITIVE);
         let mut blocks: Vec<(usize, usize)> = Vec::new();
         let mut ybuf: Vec<C64> = Vec::new();
@@ -1044,7 +1057,7 @@ impl Modal {
                 if j - i > MAX_MERGED {
                     return None;
                 }
-                if solve_decoupling(&tc, n, i, j, tiny, &mut ybuf) {
+                if solve_decoupling(&tr, n, i, j, tiny, &mut ybuf) {
                     let r = n - j;
                     for ii in 0..j - i {
                         for kk in 0..r {
@@ -1323,6 +1336,14 @@ impl Modal {
 }
 
 /// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn modal_new_avx2(sys: &Ss) -> Option<Modal> {
+    Modal::new_body(sys)
+}
+
+/// # Safety
 /// The CPU must support AVX-512F, AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
@@ -1338,40 +1359,27 @@ unsafe fn modal_avx2(md: &mut Modal, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C
     md.eval_body(s, d, out)
 }
 
-/// The decoupling equation of the rows `i..j` of the (partly decoupled) upper-triangular `T`
-/// (column-major `n × n` in `t`): `T₁₁ Y − Y T₂₂ = −T₁₂` with `T₁₁ = T[i..j, i..j]`,
-/// `T₂₂ = T[j.., j..]`, `T₁₂ = T[i..j, j..]`, solved column by column,
-/// `(T₁₁ − t_cc I) y_c = −t₁₂,c + Σ_{l<c} y_l t_lc`, each by back substitution. `Y`
-/// (row-major `(j − i) × (n − j)`) goes to `y`. Returns `false` as soon as a divisor is at most
-/// `tiny` or an entry exceeds `Y_MAX` (the block must then be merged with the next eigenvalue).
+/// The decoupling equation of the rows `i..j` of the upper-triangular Schur factor `T`
+/// (row-major `n × n` in `t`, the original entries): `T₁₁ Y − Y T₂₂ = −T₁₂` with
+/// `T₁₁ = T[i..j, i..j]`, `T₂₂ = T[j.., j..]`, `T₁₂ = T[i..j, j..]`, solved column by column,
+/// `(T₁₁ − t_cc I) y_c = −t₁₂,c + Σ_{l<c} y_l t_lc`, each by back substitution, the sums
+/// accumulated row-wise (`rhs += y_l t_{l,·}`, contiguous rows). `Y` (row-major
+/// `(j − i) × (n − j)`) goes to `y`. Returns `false` as soon as a divisor is at most `tiny` or
+/// an entry exceeds `Y_MAX` (the block must then be merged with the next eigenvalue).
+#[inline(always)]
 fn solve_decoupling(t: &[C64], n: usize, i: usize, j: usize, tiny: f64, y: &mut Vec<C64>) -> bool {
     let (b, r) = (j - i, n - j);
     y.clear();
-    y.resize(b * r, C64::new(0.0, 0.0));
-    let mut rhs = [C64::new(0.0, 0.0); MAX_MERGED + 1];
+    for ii in 0..b {
+        y.extend(t[(i + ii) * n + j..(i + ii + 1) * n].iter().map(|&v| -v));
+    }
     for kk in 0..r {
         let c = j + kk;
-        let col = &t[c * n..(c + 1) * n];
-        let tcc = col[c];
-        for ii in 0..b {
-            let yrow = &y[ii * r..ii * r + kk];
-            let tl = &col[j..j + kk];
-            let (mut s0, mut s1) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
-            let mut l = 0;
-            while l + 2 <= kk {
-                s0 += yrow[l] * tl[l];
-                s1 += yrow[l + 1] * tl[l + 1];
-                l += 2;
-            }
-            if l < kk {
-                s0 += yrow[l] * tl[l];
-            }
-            rhs[ii] = -col[i + ii] + s0 + s1;
-        }
+        let tcc = t[c * n + c];
         for ii in (0..b).rev() {
-            let mut v = rhs[ii];
+            let mut v = y[ii * r + kk];
             for jj in ii + 1..b {
-                v -= t[(i + jj) * n + i + ii] * y[jj * r + kk];
+                v -= t[(i + ii) * n + i + jj] * y[jj * r + kk];
             }
             let piv = t[(i + ii) * n + i + ii] - tcc;
             if !(cabs1(piv) > tiny) {
@@ -1382,6 +1390,18 @@ fn solve_decoupling(t: &[C64], n: usize, i: usize, j: usize, tiny: f64, y: &mut 
                 return false;
             }
             y[ii * r + kk] = yv;
+        }
+        // rhs[:, kk+1..] += y[:, kk] T[c, c+1..]
+        let trow = &t[c * n + c + 1..(c + 1) * n];
+        for ii in 0..b {
+            let yv = y[ii * r + kk];
+            if yv == C64::new(0.0, 0.0) {
+                continue;
+            }
+            let dst = &mut y[ii * r + kk + 1..(ii + 1) * r];
+            for (dv, &tv) in dst.iter_mut().zip(trow) {
+                *dv += yv * tv;
+            }
         }
     }
     true
@@ -2102,6 +2122,236 @@ mod modal_tests {
             );
             assert!(e < 1e-10, "n={n}: {e:e}");
             assert!(answered >= 190, "n={n}: {answered}");
+        }
+    }
+
+    /// `Q (modal form) Qᵀ` with Gaussian B, C, D: a system with the given poles.
+    fn rotated(poles: &[C64], m: usize, p: usize, domain: TimeDomain, seed: u64) -> Ss {
+        let am = modal(poles);
+        let n = am.nrows();
+        let mut rng = Rng::new(seed);
+        let q = rng.orthogonal(n);
+        Ss::new(
+            &q * &am * q.transpose(),
+            rng.normal_mat(n, m),
+            rng.normal_mat(p, n),
+            rng.normal_mat(p, m),
+            domain,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn lightly_damped_modes_zeta_1e_minus_4() {
+        let wn = [0.7, 3.0, 30.0, 300.0];
+        let poles: Vec<C64> = wn
+            .iter()
+            .map(|&w| c(-1e-4 * w, w * (1.0f64 - 1e-8).sqrt()))
+            .chain([c(-1.0, 0.0), c(-5.0, 2.0)])
+            .collect();
+        let sys = rotated(&poles, 2, 2, TimeDomain::Continuous, 11);
+        assert!(FreqResp::for_points(&sys, 1000).unwrap().is_modal());
+        // dense around every resonance (±1e-3 … ±1e-6 relative, and the peak itself)
+        let mut w = grid(1e-2, 1e4, 200);
+        for &x in &wn {
+            for r in [
+                0.999, 0.9999, 0.99999, 0.999999, 1.0, 1.000001, 1.00001, 1.0001, 1.001,
+            ] {
+                w.push(x * r);
+            }
+        }
+        let (e, answered) = compare(&sys, &w);
+        assert!(e < 1e-10, "{e:e}");
+        assert!(answered > w.len() / 2, "{answered} of {}", w.len());
+    }
+
+    #[test]
+    fn stiff_poles_from_1e_minus_3_to_1e4() {
+        let poles = [
+            c(-1e-3, 0.0),
+            c(-1e-2, 0.05),
+            c(-0.3, 0.0),
+            c(-2.0, 40.0),
+            c(-10.0, 0.0),
+            c(-1e2, 1e3),
+            c(-1e3, 0.0),
+            c(-1e4, 0.0),
+        ];
+        let sys = rotated(&poles, 2, 2, TimeDomain::Continuous, 12);
+        assert!(FreqResp::for_points(&sys, 1000).unwrap().is_modal());
+        let (e, answered) = compare(&sys, &grid(1e-5, 1e6, 120));
+        assert!(e < 1e-10, "{e:e}");
+        assert!(answered >= 100, "{answered}");
+    }
+
+    #[test]
+    fn jordan_blocks_and_near_repeated_eigenvalues_take_the_safe_route() {
+        // a 3×3 Jordan block at −1 (nilpotent part of size 1), a pair 1e-9 apart with unit
+        // coupling, and well separated modes; rotated
+        let mut rng = Rng::new(13);
+        let n = 9;
+        let mut a = Mat::<f64>::zeros(n, n);
+        for (i, l) in [-1.0, -1.0, -1.0, -2.0, -2.0 - 1e-9, -5.0, -0.3]
+            .iter()
+            .enumerate()
+        {
+            a[(i, i)] = *l;
+        }
+        a[(0, 1)] = 1.0;
+        a[(1, 2)] = 1.0;
+        a[(3, 4)] = 1.0;
+        a[(7, 7)] = -1.5;
+        a[(8, 8)] = -1.5;
+        a[(7, 8)] = 4.0;
+        a[(8, 7)] = -4.0;
+        let q = rng.orthogonal(n);
+        let sys = Ss::new(
+            &q * &a * q.transpose(),
+            rng.normal_mat(n, 2),
+            rng.normal_mat(2, n),
+            Mat::zeros(2, 2),
+            TimeDomain::Continuous,
+        )
+        .unwrap();
+        let ws = FreqResp::for_points(&sys, 1000).unwrap();
+        // either merged blocks for both clusters, or the Hessenberg path altogether
+        if let Some(blocks) = ws.modal_blocks() {
+            assert!(blocks.iter().filter(|&&b| b > 1).count() >= 2, "{blocks:?}");
+            assert!(blocks.iter().all(|&b| b <= 4), "{blocks:?}");
+        }
+        let (e, _) = compare(&sys, &grid(1e-3, 1e3, 150));
+        assert!(e < 1e-10, "{e:e}");
+        // an exactly defective matrix with a large nilpotent part (Jordan block of size 6)
+        let mut j = Mat::<f64>::zeros(6, 6);
+        for i in 0..6 {
+            j[(i, i)] = -0.5;
+            if i + 1 < 6 {
+                j[(i, i + 1)] = 3.0;
+            }
+        }
+        let q = rng.orthogonal(6);
+        let sys = Ss::new(
+            &q * &j * q.transpose(),
+            rng.normal_mat(6, 1),
+            rng.normal_mat(1, 6),
+            Mat::zeros(1, 1),
+            TimeDomain::Continuous,
+        )
+        .unwrap();
+        let (e, _) = compare(&sys, &grid(1e-3, 1e3, 150));
+        assert!(e < 1e-10, "{e:e}");
+    }
+
+    #[test]
+    fn integrators_and_points_on_poles_behave_as_the_hessenberg_path() {
+        // an integrator, a double integrator's worth of a zero pair, and an undamped
+        // oscillator at ±2j among stable modes
+        let poles = [
+            c(0.0, 0.0),
+            c(0.0, 2.0),
+            c(-1.0, 0.0),
+            c(-3.0, 1.0),
+            c(-0.2, 7.0),
+        ];
+        let sys = rotated(&poles, 2, 3, TimeDomain::Continuous, 14);
+        assert!(FreqResp::for_points(&sys, 1000).unwrap().is_modal());
+        let (e, _) = compare(&sys, &grid(1e-6, 1e4, 150));
+        assert!(e < 1e-10, "{e:e}");
+        // on and very near the poles: both paths fail (Singular) at the same points (asserted
+        // by `compare`), and where they answer they agree within the inherent sensitivity
+        // `ε κ₂(sI − A) ‖C‖ ‖(sI − A)⁻¹B‖` of G there (the relative distance to the pole is
+        // down to 1e-15, where no method has more than a digit or two)
+        let near = [
+            0.0,
+            2.0,
+            2.0 * (1.0 + 1e-15),
+            2.0 * (1.0 + 1e-12),
+            2.0 * (1.0 + 1e-9),
+            1e-12,
+        ];
+        compare(&sys, &near);
+        let mut fast = FreqResp::for_points(&sys, 1000).unwrap();
+        let mut slow = FreqResp::new(&sys).unwrap();
+        let (mut gf, mut gs) = (fast.new_output(), slow.new_output());
+        for &w0 in &near {
+            if slow.freq_into(w0, &mut gs).is_ok() {
+                fast.freq_into(w0, &mut gf).unwrap();
+                let s = c(0.0, w0);
+                let diff = rel_err(&gf, &gs) * gs.norm_l2();
+                let bound = 10.0 * super::test_systems::agreement_bound(&sys, s, &gs);
+                assert!(diff <= bound, "w={w0}: {diff:e} > {bound:e}");
+            }
+        }
+        let mut ws = FreqResp::for_points(&sys, 1000).unwrap();
+        let mut g = ws.new_output();
+        for w0 in [0.0, 2.0] {
+            assert!(matches!(
+                ws.freq_into(w0, &mut g),
+                Err(LtiError::Singular { .. })
+            ));
+        }
+        // and the sweep of Ss::freqresp fails the same way
+        assert!(matches!(
+            sys.freqresp(&[0.0; 400]),
+            Err(LtiError::Singular { .. })
+        ));
+    }
+
+    #[test]
+    fn sampled_systems_agree_and_fail_at_z_equal_one() {
+        let dt = 0.01;
+        let dom = TimeDomain::Discrete(dt);
+        // strongly non-normal random systems (κ_F may exceed KAPPA_MAX: then the Hessenberg
+        // path is used throughout) ...
+        for seed in 0..4 {
+            let sys = random_stable(20, 2, 2, dom, 20 + seed);
+            let (e, _) = compare(&sys, &grid(1e-2, std::f64::consts::PI / dt, 150));
+            assert!(e < 1e-10, "seed {seed}: {e:e}");
+        }
+        // ... and normal ones with poles across the unit disk, which take the modal path
+        let poles = [
+            c(0.95, 0.1),
+            c(0.5, 0.0),
+            c(-0.7, 0.0),
+            c(0.2, 0.6),
+            c(0.999, 0.001),
+            c(0.0, 0.0),
+            c(-0.3, -0.5),
+        ];
+        let sys = rotated(&poles, 2, 3, dom, 22);
+        assert!(FreqResp::for_points(&sys, 1000).unwrap().is_modal());
+        let (e, answered) = compare(&sys, &grid(1e-2, std::f64::consts::PI / dt, 150));
+        assert!(e < 1e-10, "{e:e}");
+        assert!(answered >= 145, "{answered}");
+        // a sampled integrator (pole at z = 1) among other modes: singular at ω = 0 only
+        let poles = [c(1.0, 0.0), c(0.5, 0.0), c(0.9, 0.3), c(-0.4, 0.0)];
+        let sys = rotated(&poles, 1, 1, dom, 21);
+        let mut w = grid(1e-3, std::f64::consts::PI / dt, 100);
+        w.push(0.0);
+        let (e, _) = compare(&sys, &w);
+        assert!(e < 1e-10, "{e:e}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+        /// The modal path equals the Hessenberg path to 1e-10 relative on random stable
+        /// systems (non-normal: the generator's coupling gives κ_F up to ≈ 1e4), continuous
+        /// and sampled, whenever it is chosen; a point it does not answer goes to the
+        /// Hessenberg kernel, so the comparison covers every point.
+        #[test]
+        fn modal_path_equals_hessenberg_path(
+            seed in any::<u64>(),
+            n in 2usize..40,
+            m in 1usize..4,
+            p in 1usize..4,
+            sampled in any::<bool>(),
+        ) {
+            let dom = if sampled { TimeDomain::Discrete(0.05) } else { TimeDomain::Continuous };
+            let sys = random_stable(n, m, p, dom, seed);
+            let w: Vec<f64> = (0..40).map(|k| 10f64.powf(-2.0 + 0.1 * k as f64)).collect();
+            let (e, _) = compare(&sys, &w);
+            prop_assert!(e < 1e-10, "n={} err={:e}", n, e);
         }
     }
 }
