@@ -594,7 +594,11 @@ impl FreqResp {
     /// first point handed to it (a one-time allocation); evaluation allocates nothing else.
     pub fn for_points(sys: &Ss, points: usize) -> Result<Self> {
         let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
-        if n >= 2 && m > 0 && p > 0 && points * (1 + m.min(p)) >= MODAL_BREAK_EVEN * n {
+        if n >= MODAL_MIN_STATES
+            && m > 0
+            && p > 0
+            && points * (1 + m.min(p)) >= MODAL_BREAK_EVEN * n
+        {
             if let Some(md) = Modal::new(sys) {
                 // the Hessenberg fields start as those of the static gain D (same sizes and
                 // domain) and are built from `pending` on the first hand-off
@@ -933,6 +937,12 @@ const MAX_MERGED: usize = 24;
 /// Hessenberg points of `≈ n² (1 + min(m, p))` complex multiply–adds each (measured on this
 /// machine: 166 points at n = 50, 760 at n = 200, for m = p = 2).
 const MODAL_BREAK_EVEN: usize = 12;
+
+/// Fewest states for the modal path: below, a Hessenberg point costs a few dozen flops and
+/// the direct solve keeps the last digits (a partial fraction loses `ε |λ| / |s − λ|` relative
+/// near a pole to the rounding of `λ` itself, e.g. 1.3e-14 against 4e-16 at a 2-state
+/// resonance with ζ = 0.015).
+const MODAL_MIN_STATES: usize = 6;
 
 /// Largest accepted error estimate of a modal evaluation, relative to `‖G‖_F`; a point whose
 /// estimate is larger is evaluated by the Hessenberg kernel instead.
