@@ -879,12 +879,24 @@ impl ContinuousEquivalent {
         let nr = q1.submatrix(0, 0, 2 * n, 2 * n).transpose().to_owned();
         let mnorm = mr.norm_l2();
         let qz = linalg::qz_real(mr.as_ref(), nr.as_ref())?;
-        let ev = qz
+        let mut ev: Vec<C64> = qz
             .eig
             .iter()
             .filter(|(al, be)| be.abs() > 1e3 * f64::EPSILON * al.norm())
             .map(|(al, be)| al / *be)
             .collect();
+        // Two crossings of a narrow peak coalesce into a pair off the axis by O(√ε) relative
+        // (more than the iteration's candidate test admits); offer their projections `j|Im λ|`
+        // too (a spurious candidate only costs a σ̄ evaluation). Without this a sampled system
+        // with a DC gain 1 + 4·10⁻¹⁰ beside a resonance of 1 + 8·10⁻⁶ (ζ = 1e-5, γ near σ̄(D)
+        // of its continuous equivalent, hence this pencil) was reported at the DC value
+        // (test `parity_certificate_with_narrow_low_frequency_peaks`).
+        let near: Vec<C64> = ev
+            .iter()
+            .filter(|l| l.re.abs() <= 1e-3 * l.norm() && l.im != 0.0)
+            .map(|l| C64::new(0.0, l.im.abs()))
+            .collect();
+        ev.extend(near);
         Ok((ev, mnorm))
     }
 
@@ -1209,6 +1221,15 @@ fn near_negative_axis(mu: C64, err: f64) -> bool {
 /// makes a peak at (or near) ω = 0 cheap to certify: there `H(γ)` has the pair `±δ`,
 /// `δ² ≈ 4·tol·σ̄² / |∂²σ̄²/∂ω²|`, far below the resolution of `μ`, which used to force the
 /// unstructured `2n × 2n` QR algorithm.
+///
+/// Tested against a dense golden-section reference on narrow low-frequency resonances beside a
+/// DC peak (ζ = 1e-3 … 1e-7 at ωn = 2e-3 and 1e-5 rad/s, peaks exceeding the DC gain by 1e-6
+/// and 1e-8 or staying below it, continuous and sampled:
+/// `parity_certificate_with_narrow_low_frequency_peaks`): the certificate never accepted a
+/// level below a peak there (largest under-report 8e-13); the one failure those tests found was
+/// in the extended-pencil branch (γ near σ̄(D) of a sampled system's continuous equivalent),
+/// where the coalesced crossing pair fell outside the candidate test, fixed in
+/// `pencil_eigenvalues` by also offering the projections of near-axis eigenvalues.
 fn certified_by_parity(mu: &[C64], err: f64) -> bool {
     let mut small = 0;
     for &m in mu {
@@ -2485,6 +2506,77 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Trying to break `certified_by_parity` (review question): a DC gain `1 + k` beside a
+    /// resonance with ζ from 1e-3 to 1e-7 at a low frequency ωn (2e-3 and 1e-5 rad/s, far
+    /// below ‖A‖ = 50), whose peak `≈ 1 + k²/(8ζ²)` exceeds the DC gain by 1e-6 or 1e-8
+    /// (barely; a narrow peak of relative width ≈ ζ that no pole-based sample hits exactly)
+    /// or stays below it by a factor 2 in `k/(8ζ²)` (the peak at DC, the resonance a close
+    /// second). If the parity certificate ever accepted a level γ below the resonance peak
+    /// because its two crossings had coalesced into the unresolved disk, the norm would be
+    /// under-reported by the excess (≥ 1e-8 ≫ the tolerance 2e-10). Checked against a dense
+    /// golden-section search on the dense complex solve, continuous and sampled (Tustin, as in
+    /// the test above).
+    #[test]
+    fn parity_certificate_with_narrow_low_frequency_peaks() {
+        let mut worst: f64 = 0.0;
+        for wn in [2e-3, 1e-5] {
+            for zeta in [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] {
+                // poles closer to the axis than ≈ 1e-9 (2e-11 ‖A‖) are on it to working
+                // precision, and the norm is then reported infinite (by design)
+                if zeta * wn < 1e-9 {
+                    continue;
+                }
+                // k for a resonance excess E over the DC gain: k²/(8ζ²) − k = E
+                let ks: Vec<f64> = [1e-6, 1e-8]
+                    .iter()
+                    .map(|&e: &f64| {
+                        let z8 = 8.0 * zeta * zeta;
+                        0.5 * (z8 + (z8 * z8 + 4.0 * z8 * e).sqrt())
+                    })
+                    .chain([4.0 * zeta * zeta])
+                    .collect();
+                for k in ks {
+                    let a = Mat::from_fn(4, 4, |i, j| {
+                        [
+                            [-1.0, 0.0, 0.0, 0.0],
+                            [0.0, 0.0, 1.0, 0.0],
+                            [0.0, -wn * wn, -2.0 * zeta * wn, 0.0],
+                            [0.0, 0.0, 0.0, -50.0],
+                        ][i][j]
+                    });
+                    let b = Mat::from_fn(4, 1, |i, _| [1.0, 0.0, 1.0, 0.0][i]);
+                    let c =
+                        Mat::from_fn(1, 4, |_, j| [1.0, k * wn * wn, k * wn * wn / 50.0, 0.0][j]);
+                    let s = Ss::new(a, b, c, Mat::zeros(1, 1), TimeDomain::Continuous).unwrap();
+                    // Tustin with step h maps ωn to 2 atan(ωn h/2)/T: h = 0.04/ωn puts the
+                    // resonance at 0.04 rad/sample for T = 1 s
+                    let h = 0.04 / wn;
+                    for dom in [TimeDomain::Continuous, TimeDomain::Discrete(1.0)] {
+                        let s = if dom.is_continuous() {
+                            s.clone()
+                        } else {
+                            tustin(&s, h, 1.0)
+                        };
+                        let r = s.hinf_norm().unwrap();
+                        check_consistent(&s, &r);
+                        let w_res = match dom {
+                            TimeDomain::Continuous => wn * (1.0 - 2.0 * zeta * zeta).sqrt(),
+                            TimeDomain::Discrete(dt) => 2.0 * (wn * h / 2.0).atan() / dt,
+                        };
+                        let want = dense_peak(&s, w_res, 50.0 * zeta).max(sigma_dense(&s, 0.0));
+                        let low = (want - r.value) / want;
+                        worst = worst.max(low);
+                        assert!(
+                            r.value <= want * (1.0 + 1e-12) && low <= 2e-10,
+                            "wn={wn} zeta={zeta} k={k} {dom:?}: {r:?}, true peak {want} (low by {low:e})"
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!("largest under-report {worst:e}");
     }
 
     /// Tustin images of `ωn²/(s² + 2ζωn s + ωn²)` with ζ = 1e-4: the bilinear map keeps the
