@@ -1,4 +1,5 @@
-//! Frequency response of state-space systems by a Hessenberg reduction done once per system.
+//! Frequency response of state-space systems by a Hessenberg reduction done once per system,
+//! or for sweeps by a block-diagonal (modal) form.
 //!
 //! The transfer matrix of `ẋ = A x + B u, y = C x + D u` is `G(s) = C (sI − A)⁻¹ B + D`
 //! (`z` in place of `s` for a sampled system). A dense solve costs O(n³) per point. Following
@@ -24,6 +25,24 @@
 //! shape) is used and the result transposed. Two elimination steps share one pass over the
 //! rows, and the inner loops are compiled for the widest SIMD instruction set the CPU offers
 //! (AVX-512 or AVX2+FMA on x86-64, detected at run time, with fused multiply–adds).
+//!
+//! **Sweeps: the block-diagonal (modal) path.** For many points the `O(n²)` per point above
+//! is replaced by `O(Σ_k n_k² · m)` (`O(n p m)` when all blocks are 1×1): `A` is
+//! block-diagonalised once, `A = X diag(T_1, …, T_K) X⁻¹`, by its complex Schur form and the
+//! Sylvester decoupling of Bavely & Stewart (SIAM J. Numer. Anal. 16(2), 1979; MATLAB's
+//! `bdschur`), merging eigenvalues whose decoupling would need a transform entry above 100, and
+//! `G(s) = Σ_k C̃_k (sI − T_k)⁻¹ B̃_k + D` is evaluated per point (partial fractions for the
+//! 1×1 blocks, vectorised over the eigenvalues). [`Ss::freqresp`] takes this path when the
+//! set-up pays for itself (`points · (1 + min(m, p)) ≥ 12 n`, n ≥ 6) and the transform's
+//! condition bound is `κ_F ≤ 10⁵`; [`FreqResp::for_points`] chooses the same way,
+//! [`FreqResp::new`] is the Hessenberg path only. Exactness is kept point by point: each
+//! modal evaluation carries a first-order error estimate (`Modal` documents the bound) and is
+//! handed to the Hessenberg kernel when the estimate exceeds 1e-8 ‖G‖ or the point lies within
+//! `64 n ε κ_F` (relative) of an eigenvalue, which by Bauer–Fike covers every point the
+//! Hessenberg kernel rejects as singular: at and near poles the results, including
+//! [`LtiError::Singular`](crate::LtiError::Singular), are those of the Hessenberg path. The
+//! tests compare the two paths to 1e-10 relative on random, lightly damped, stiff, defective,
+//! integrating and sampled systems.
 //!
 //! Two tiers (STYLE.md §6): [`Ss::eval`] and [`Ss::freqresp`] allocate and are convenient;
 //! [`FreqResp`] is built once and evaluates into a caller-provided matrix without allocating.
@@ -587,8 +606,9 @@ impl FreqResp {
     /// pays for itself over that many points (`points · (1 + min(m, p)) ≥ MODAL_BREAK_EVEN · n`)
     /// and the transform is well conditioned (`κ_F ≤` [`KAPPA_MAX`]), else the same workspace
     /// as [`FreqResp::new`] (Hessenberg only). Either way the results agree with the Hessenberg
-    /// path far below 1e-7 relative (the modal path's own error estimate is at most 1e-9 of
-    /// ‖G‖_F at every point it answers), and a point on a pole gives
+    /// path far below 1e-7 relative away from ill-conditioned points (the modal path's own
+    /// rounding estimate is at most 1e-8 of ‖G‖_F at every point it answers, its backward
+    /// error at most `2 + y` times the Hessenberg path's; see `Modal`), and a point on a pole gives
     /// [`LtiError::Singular`] exactly as from [`FreqResp::new`] (such points are always handed
     /// to the Hessenberg kernel). With the modal path the Hessenberg form is built at the
     /// first point handed to it (a one-time allocation); evaluation allocates nothing else.
@@ -981,26 +1001,28 @@ struct MergedBlock {
 /// `D` (Cauchy–Schwarz), an upper bound of `κ₂` of a transform giving the same `Λ`; the modal
 /// path is used only when `κ_F ≤` [`KAPPA_MAX`] and no block exceeds `MAX_MERGED`.
 ///
-/// **Error bound and the hand-off.** Apart from the Schur form's orthogonal backward error
-/// (the same as the Hessenberg reduction's, so the inherent sensitivity of `G(s)` is the same
-/// for both paths), to first order in ε a modal evaluation has the error
+/// **Error bound and the hand-off.** The computed `Y`s decouple exactly a perturbed
+/// `T + Δ`, `‖Δ‖ ≲ n ε ‖T‖_F (1 + y)`, `y = max ‖Y_k‖_F ≤ √(n) · 100` (the residuals of the
+/// decoupling equations), and the Schur form itself has an orthogonal backward error
+/// `O(n ε ‖A‖)`: together a backward error at most `(2 + y)` times the Hessenberg
+/// reduction's, so the inherent sensitivity of `G(s)` enters both paths alike. To first order
+/// in ε the modal evaluation adds the rounding of the transform and of the partial fractions,
 ///
 /// ```text
-/// ‖ΔG‖_F ≤ n ε [ Σ_k ρ_k ‖(sI − T_k)⁻¹‖ + ‖T‖_F (1 + y) ‖C̃ R(s)‖_F ‖R(s) B̃‖_F ],
-/// ρ_k = ‖C_b‖_F ‖B_b‖_F ‖X_{:,k}‖_F ‖X⁻¹_{k,:}‖_F,   R(s) = (sI − Λ)⁻¹,  y = max ‖Y_k‖_F,
+/// ‖ΔG‖_F ≤ n ε Σ_k ρ_k ‖(sI − T_k)⁻¹‖,   ρ_k = ‖C_b‖_F ‖B_b‖_F ‖X_{:,k}‖_F ‖X⁻¹_{k,:}‖_F
 /// ```
 ///
-/// the first term from forming `C̃`, `B̃` and the residues (relative errors `n ε` of inner
-/// products whose terms are bounded by `‖C‖‖X_k‖` and `‖X⁻¹_k‖‖B‖`) and summing, the second
-/// from the residuals `n ε ‖T‖ (1 + ‖Y‖)` of the decoupling equations (the neglected coupling,
-/// a perturbation of `Λ`). Both are evaluated at every point (three real multiply–adds per
-/// eigenvalue), and the point is answered here only when the estimate is at most
-/// `MODAL_NOISE = 1e-9 · ‖G(s)‖_F`; the Hessenberg path's own error is `O(n ε)` times the same
-/// inherent condition, so the two agree far below 1e-7. Points closer to an eigenvalue than
-/// `θ (‖T‖_F + |s|₁)`, `θ = 64 n ε κ_F`, are always handed to the Hessenberg kernel: by the
-/// Bauer–Fike theorem every point it rejects as singular (`σ_min(sI − A) ≤ 2 n ε` scale) lies
-/// within `κ₂ · 2 n ε` scale of an eigenvalue, so at and near poles the behaviour (including
-/// [`LtiError::Singular`]) is exactly that of [`FreqResp::new`].
+/// (forming `C̃`, `B̃` and the residues: inner products whose terms are bounded by
+/// `‖C‖‖X_k‖` and `‖X⁻¹_k‖‖B‖`; `Σ_k ρ_k ≤ ‖C‖‖B‖ κ_F`). This estimate is evaluated at every
+/// point (with `‖·‖₁` of the resolvents, one multiply–add per eigenvalue), and the point is
+/// answered here only when it is at most `MODAL_NOISE = 1e-8 · ‖G(s)‖_F`; otherwise, and at
+/// points closer to an eigenvalue than `θ (‖T‖_F + |s|₁)`, `θ = 64 n ε κ_F`, the Hessenberg
+/// kernel answers. By the Bauer–Fike theorem every point that kernel rejects as singular
+/// (`σ_min(sI − A) ≤ 2 n ε` scale) lies within `κ₂ · 2 n ε` scale of an eigenvalue, so at and
+/// near poles the behaviour (including [`LtiError::Singular`]) is exactly that of
+/// [`FreqResp::new`]. The estimate is pessimistic by orders of magnitude: the measured
+/// agreement with the Hessenberg path is 1e-14…3e-13 relative on random and benchmark systems
+/// with κ_F up to 5·10³ (tests `modal_tests`).
 #[derive(Debug, Clone)]
 struct Modal {
     m: usize,
@@ -1121,7 +1143,7 @@ impl Modal {
             vnorm.push(b);
             kappa += a * b;
         }
-        if !(kappa <= KAPPA_MAX) {
+        if kappa.is_nan() || kappa > KAPPA_MAX {
             return None;
         }
         // B̃ = (I − E) Uᴴ B_b, C̃ = C_b U W
@@ -1224,7 +1246,7 @@ impl Modal {
     /// The body of [`Modal::eval`], compiled once per instruction set.
     #[inline(always)]
     fn eval_body(&mut self, s: C64, d: MatRef<'_, f64>, out: &mut Mat<C64>) -> bool {
-        if !(cabs1(s) < 1e100) {
+        if cabs1(s).is_nan() || cabs1(s) >= 1e100 {
             return false;
         }
         let thr = self.theta * (self.t_norm + cabs1(s));
@@ -1260,7 +1282,7 @@ impl Modal {
         }
         let min_d = mins[0].min(mins[1]).min(mins[2].min(mins[3]));
         let mut sum_rho = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-        if !(min_d > thr) {
+        if min_d.is_nan() || min_d <= thr {
             return false;
         }
         let pm = self.p * self.m;
@@ -1302,7 +1324,7 @@ impl Modal {
                         v += blk.t[(r, c)] * self.x[(c, j)];
                     }
                     let piv = s - blk.t[(r, r)];
-                    if !(cabs1(piv) > thr) {
+                    if cabs1(piv).is_nan() || cabs1(piv) <= thr {
                         return false;
                     }
                     min_piv = min_piv.min(piv.norm());
@@ -1392,11 +1414,11 @@ fn solve_decoupling(t: &[C64], n: usize, i: usize, j: usize, tiny: f64, y: &mut 
                 v -= t[(i + ii) * n + i + jj] * y[jj * r + kk];
             }
             let piv = t[(i + ii) * n + i + ii] - tcc;
-            if !(cabs1(piv) > tiny) {
+            if cabs1(piv).is_nan() || cabs1(piv) <= tiny {
                 return false;
             }
             let yv = v * recip(piv);
-            if !(cabs1(yv) <= Y_MAX) {
+            if cabs1(yv).is_nan() || cabs1(yv) > Y_MAX {
                 return false;
             }
             y[ii * r + kk] = yv;
@@ -1436,9 +1458,10 @@ impl Ss {
     /// `G(e^{jωT})` for a sampled one with period `T`. One `p × m` complex matrix per
     /// frequency, in the order of `w`.
     ///
-    /// The system is balanced and reduced to Hessenberg form once, then each frequency costs
-    /// O(n² (1 + min(m, p))) (Laub 1981; see [`FreqResp`] and the
-    /// [module documentation](crate::freq)). Fails with [`LtiError::NonFinite`] for a
+    /// The system is balanced and reduced once, to Hessenberg form (each frequency then costs
+    /// O(n² (1 + min(m, p))), Laub 1981) or, for enough frequencies and a well-conditioned
+    /// eigenbasis, to block-diagonal form (O(n p m) per frequency); see
+    /// [`FreqResp::for_points`] and the [module documentation](crate::freq). Fails with [`LtiError::NonFinite`] for a
     /// non-finite frequency and [`LtiError::Singular`] when some `jω` (or `e^{jωT}`) is a pole
     /// to working precision.
     pub fn freqresp(&self, w: &[f64]) -> Result<Vec<Mat<C64>>> {
