@@ -33,7 +33,7 @@
 //! `bdschur`), merging eigenvalues whose decoupling would need a transform entry above 100, and
 //! `G(s) = Σ_k C̃_k (sI − T_k)⁻¹ B̃_k + D` is evaluated per point (partial fractions for the
 //! 1×1 blocks, vectorised over the eigenvalues). [`Ss::freqresp`] takes this path when the
-//! set-up pays for itself (`points · (1 + min(m, p)) ≥ 12 n`, n ≥ 6) and the transform's
+//! set-up pays for itself (`points · (1 + min(m, p)) ≥ 16 n`, n ≥ 6) and the transform's
 //! condition bound is `κ_F ≤ 10⁵`; [`FreqResp::for_points`] chooses the same way,
 //! [`FreqResp::new`] is the Hessenberg path only. Exactness is kept point by point: each
 //! modal evaluation carries a first-order error estimate (`Modal` documents the bound) and is
@@ -952,11 +952,13 @@ const Y_MAX: f64 = 1e2;
 /// path (its per-point cost would approach the Hessenberg kernel's).
 const MAX_MERGED: usize = 24;
 
-/// Break-even of the modal path: it is chosen when `points · (1 + min(m, p)) ≥ 12 n`; its
-/// set-up (Schur form, `≈ 25 n³` flops) costs about as much as `3.3 n / (1 + min(m, p))`
-/// Hessenberg points of `≈ n² (1 + min(m, p))` complex multiply–adds each (measured on this
-/// machine: 166 points at n = 50, 760 at n = 200, for m = p = 2).
-const MODAL_BREAK_EVEN: usize = 12;
+/// Break-even of the modal path: it is chosen when `points · (1 + min(m, p)) ≥ 16 n`. Its
+/// set-up (complex Schur form and decoupling, `O(n³)`) and the Hessenberg kernel's per-point
+/// cost (`O(n² (1 + min(m, p)))`) make the break-even number of points linear in n; measured
+/// in release builds on this machine (m = p = 2): set-up 0.96 ms at n = 50 against a saving of
+/// 3.9 µs per point (break-even ≈ 250 points), 31.8 ms at n = 200 against 28.6 µs
+/// (≈ 1100 points), i.e. `points · 3 ≈ 15…17 n`.
+const MODAL_BREAK_EVEN: usize = 16;
 
 /// Fewest states for the modal path: below, a Hessenberg point costs a few dozen flops and
 /// the direct solve keeps the last digits (a partial fraction loses `ε |λ| / |s − λ|` relative
