@@ -2467,6 +2467,22 @@ mod tests {
     /// A resonance with ζ = 1e-4 at ω_n = 10⁻³·‖A‖-scale frequencies, beside a DC gain that it
     /// exceeds (peak at the resonance) or not (peak at DC, the resonance a close second): the
     /// result is within the tolerance of the true peak, continuous and sampled.
+    /// `G = 1/(s + 1) + k·ωn²/(s² + 2ζωn s + ωn²)·(s + 50)/50` (continuous, 4 states):
+    /// `G(0) = 1 + k`, a resonance at ωn of relative width ≈ ζ.
+    fn dc_plus_resonance(wn: f64, zeta: f64, k: f64) -> Ss {
+        let a = Mat::from_fn(4, 4, |i, j| {
+            [
+                [-1.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, -wn * wn, -2.0 * zeta * wn, 0.0],
+                [0.0, 0.0, 0.0, -50.0],
+            ][i][j]
+        });
+        let b = Mat::from_fn(4, 1, |i, _| [1.0, 0.0, 1.0, 0.0][i]);
+        let c = Mat::from_fn(1, 4, |_, j| [1.0, k * wn * wn, k * wn * wn / 50.0, 0.0][j]);
+        Ss::new(a, b, c, Mat::zeros(1, 1), TimeDomain::Continuous).unwrap()
+    }
+
     #[test]
     fn low_frequency_light_resonance_beside_dc_gain() {
         let (zeta, wn) = (1e-4, 2e-3);
@@ -2474,17 +2490,7 @@ mod tests {
         // resonance G ≈ 1 − jk/(2ζ), |G| ≈ 1 + k²/(8ζ²); k = 1e-7 puts the peak at the resonance
         // 2.5e-8 above G(0), k = 6e-8 at DC 1.5e-8 above the resonance
         for k in [1e-3, 1e-7, 6e-8] {
-            let a = Mat::from_fn(4, 4, |i, j| {
-                [
-                    [-1.0, 0.0, 0.0, 0.0],
-                    [0.0, 0.0, 1.0, 0.0],
-                    [0.0, -wn * wn, -2.0 * zeta * wn, 0.0],
-                    [0.0, 0.0, 0.0, -50.0],
-                ][i][j]
-            });
-            let b = Mat::from_fn(4, 1, |i, _| [1.0, 0.0, 1.0, 0.0][i]);
-            let c = Mat::from_fn(1, 4, |_, j| [1.0, k * wn * wn, k * wn * wn / 50.0, 0.0][j]);
-            let s = Ss::new(a, b, c, Mat::zeros(1, 1), TimeDomain::Continuous).unwrap();
+            let s = dc_plus_resonance(wn, zeta, k);
             // sampled: Tustin step 20 s with T = 1 s puts the resonance at 0.04 rad/sample, where
             // the reference evaluator's e^{jωT}I − A still keeps ten digits
             for dom in [TimeDomain::Continuous, TimeDomain::Discrete(1.0)] {
@@ -2538,18 +2544,7 @@ mod tests {
                     .chain([4.0 * zeta * zeta])
                     .collect();
                 for k in ks {
-                    let a = Mat::from_fn(4, 4, |i, j| {
-                        [
-                            [-1.0, 0.0, 0.0, 0.0],
-                            [0.0, 0.0, 1.0, 0.0],
-                            [0.0, -wn * wn, -2.0 * zeta * wn, 0.0],
-                            [0.0, 0.0, 0.0, -50.0],
-                        ][i][j]
-                    });
-                    let b = Mat::from_fn(4, 1, |i, _| [1.0, 0.0, 1.0, 0.0][i]);
-                    let c =
-                        Mat::from_fn(1, 4, |_, j| [1.0, k * wn * wn, k * wn * wn / 50.0, 0.0][j]);
-                    let s = Ss::new(a, b, c, Mat::zeros(1, 1), TimeDomain::Continuous).unwrap();
+                    let s = dc_plus_resonance(wn, zeta, k);
                     // Tustin with step h maps ωn to 2 atan(ωn h/2)/T: h = 0.04/ωn puts the
                     // resonance at 0.04 rad/sample for T = 1 s
                     let h = 0.04 / wn;
