@@ -4,7 +4,7 @@
 //! (20 states) at 1000 frequencies with 4 complex blocks (warm-started fast complex bound,
 //! power-iteration lower bound, frequencies in parallel).
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use faer::Mat;
 use num_complex::Complex64 as C64;
 use std::hint::black_box;
@@ -115,5 +115,60 @@ fn system(n: usize, io: usize, seed: u64) -> Ss {
     Ss::from_rows(&a, &b, &c, &d, TimeDomain::Continuous).unwrap()
 }
 
+/// `MU_SWEEP_ONCE=N cargo bench -p teleop-robust --bench mu`: instead of criterion, run the
+/// 1000-frequency sweep N times and print, per run, the process CPU time, the sums of the upper
+/// and lower bounds over the grid (for A/B comparisons of speed and accuracy between commits:
+/// run it with `RAYON_NUM_THREADS=1` and compare CPU times and sums).
+fn sweep_once(runs: usize) {
+    let sys = system(20, 10, 42);
+    let sc = BlockStructure::parse("c2,c3x3,c1,c4").unwrap();
+    let grid: Vec<f64> = (0..1000)
+        .map(|k| 10f64.powf(-2.0 + 4.0 * k as f64 / 999.0))
+        .collect();
+    let mut fo = MuFreqOptions::default();
+    fo.refine_steps = 0;
+    fo.pole_frequencies = false;
+    for _ in 0..runs {
+        let t0 = cpu_seconds();
+        let w0 = std::time::Instant::now();
+        let r = black_box(mu_sweep(&sys, &sc, &grid, &fo).unwrap());
+        let (t1, w1) = (cpu_seconds(), w0.elapsed().as_secs_f64());
+        let su: f64 = r.points.iter().map(|p| p.upper).sum();
+        let sl: f64 = r.points.iter().map(|p| p.lower).sum();
+        println!(
+            "cpu {:.3} s  wall {:.3} s  sum upper {su:.9}  sum lower {sl:.9}  peak {:.9}",
+            t1 - t0,
+            w1,
+            r.peak.upper
+        );
+    }
+}
+
+/// CPU time of this process (all threads), seconds, from /proc/self/stat (utime + stime at
+/// 100 ticks per second, the Linux default); NaN elsewhere.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|st| {
+            let rest = &st[st.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let ut: f64 = f.get(11)?.parse().ok()?;
+            let stt: f64 = f.get(12)?.parse().ok()?;
+            Some((ut + stt) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+fn main() {
+    if let Some(n) = std::env::var("MU_SWEEP_ONCE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        sweep_once(n);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

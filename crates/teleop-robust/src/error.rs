@@ -110,6 +110,10 @@ pub enum RobustError {
         /// Imaginary part of the rightmost root, 1/s.
         im: f64,
     },
+    /// A numerical computation failed where the input was valid (e.g. no upper bound of μ
+    /// could be certified because Mᴴ D M overflows).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
 }
 
 /// The hint appended to [`RobustError::ImaginaryAxisZero`].

@@ -133,9 +133,9 @@ fn singular_values(a: MatRef<'_, C64>) -> Option<Vec<f64>> {
     Some((0..k).map(|i| sv[i].re).collect())
 }
 
-/// The right singular vector of the largest singular value of A (computed sequentially), or
+/// The largest singular value of A and its right singular vector (computed sequentially), or
 /// `None` for an empty matrix or an SVD that did not converge.
-pub(crate) fn top_right_singular_vector(a: MatRef<'_, C64>) -> Option<Vec<C64>> {
+pub(crate) fn top_right_singular_vector(a: MatRef<'_, C64>) -> Option<(f64, Vec<C64>)> {
     let (m, n) = (a.nrows(), a.ncols());
     let k = m.min(n);
     if k == 0 {
@@ -162,7 +162,7 @@ pub(crate) fn top_right_singular_vector(a: MatRef<'_, C64>) -> Option<Vec<C64>> 
     )
     .ok()?;
     let top = (0..k).max_by(|&i, &j| sv[i].re.total_cmp(&sv[j].re))?;
-    Some((0..n).map(|i| v[(i, top)]).collect())
+    Some((sv[top].re, (0..n).map(|i| v[(i, top)]).collect()))
 }
 
 /// Largest singular value (0 for an empty matrix).

@@ -175,13 +175,13 @@ pub fn mu(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> Result<Mu
 /// The upper bound alone (see the module docs).
 pub fn upper_bound(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> Result<UpperBound> {
     check_input(m, s)?;
-    Ok(upper_bound_unchecked(m, s, opts, 0.0, None))
+    upper_bound_unchecked(m, s, opts, 0.0, None, None)
 }
 
 /// The lower bound alone (see the module docs).
 pub fn lower_bound(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> Result<LowerBound> {
     check_input(m, s)?;
-    Ok(lower_bound_unchecked(m, s, opts))
+    Ok(lower_bound_unchecked(m, s, opts).0)
 }
 
 /// The smallest β (up to a rounding margin) for which the given scalings satisfy
@@ -210,10 +210,12 @@ pub fn verify_scalings(
     if !lam.is_finite() {
         return None;
     }
-    let mut beta = lam.max(0.0).sqrt();
+    // the exact β almost never passes the margin below: start just above it (1e-12 relative,
+    // then 4×, 16×, … until the check passes)
+    let mut beta = lam.max(0.0).sqrt() * (1.0 + 1e-12);
     let n = a.nrows() as f64;
     let (na, nb) = (fro(a.as_ref()), fro(b.as_ref()));
-    let mut bump = 1e-14;
+    let mut bump = 4e-12;
     for _ in 0..80 {
         let f = &a - scaled(&b, C64::new(beta * beta, 0.0));
         let e = lambda_max(f.as_ref());
@@ -228,7 +230,7 @@ pub fn verify_scalings(
                 .sqrt()
                 .max(f64::MIN_POSITIVE)
         };
-        bump *= 2.0;
+        bump *= 4.0;
     }
     None
 }
@@ -301,8 +303,8 @@ pub(crate) fn mu_from(
     start: Option<&Scalings>,
 ) -> Result<MuBounds> {
     check_input(m, s)?;
-    let lower = lower_bound_unchecked(m, s, opts);
-    let upper = upper_bound_unchecked(m, s, opts, lower.value, start);
+    let (lower, sigma_m) = lower_bound_unchecked(m, s, opts);
+    let upper = upper_bound_unchecked(m, s, opts, lower.value, start, sigma_m)?;
     Ok(MuBounds {
         upper: upper.value,
         lower: lower.value.min(upper.value),
@@ -311,65 +313,141 @@ pub(crate) fn mu_from(
     })
 }
 
+/// D_i = I for every block: the certificate of μ ≤ σ̄(M).
+fn identity_scalings(s: &BlockStructure) -> Vec<Mat<C64>> {
+    s.blocks()
+        .iter()
+        .map(|b| {
+            let r = if b.is_scalar() { b.rows } else { 1 };
+            Mat::from_fn(r, r, |a, c| C64::new(if a == c { 1.0 } else { 0.0 }, 0.0))
+        })
+        .collect()
+}
+
+/// The upper bound. `sigma_m`: σ̄(M) if the caller has it (else it is computed when needed):
+/// the result never exceeds the verified bound of D = I, σ̄(M) up to the verification's
+/// rounding margin (about 1e-12 relative).
 fn upper_bound_unchecked(
     m: MatRef<'_, C64>,
     s: &BlockStructure,
     opts: &MuOptions,
     lower_hint: f64,
     start: Option<&Scalings>,
-) -> UpperBound {
-    let d0 = osborne(m, s);
-    let mut best = Scalings {
+    sigma_m: Option<f64>,
+) -> Result<UpperBound> {
+    let ub = upper_bound_search(m, s, opts, lower_hint, start)?;
+    // D = I is always a candidate: keep the bound at or below the certified σ̄(M)
+    let sm = sigma_m.unwrap_or_else(|| sigma_max(m));
+    if !(ub.value <= sm) {
+        let eye = Scalings {
+            d: identity_scalings(s),
+            g: empty_g(s),
+        };
+        if let Some((b, e)) = verify_scalings(m, s, &eye) {
+            if b < ub.value {
+                return Ok(UpperBound {
+                    value: b,
+                    scalings: eye,
+                    lmi_max_eig: e,
+                    osborne: ub.osborne,
+                });
+            }
+        }
+    }
+    Ok(ub)
+}
+
+/// The verified bound of Osborne's scalings `d0`, or of D = I if those do not verify; an error
+/// if neither does (which needs an overflow in Mᴴ D M: the entries of M are finite).
+fn verified_start(
+    m: MatRef<'_, C64>,
+    s: &BlockStructure,
+    d0: Vec<Mat<C64>>,
+) -> Result<(Scalings, f64, f64)> {
+    let osb = Scalings {
         d: d0,
         g: empty_g(s),
     };
-    let (mut hi, mut eig) = verify_scalings(m, s, &best).unwrap_or_else(|| {
-        // Osborne's D is positive by construction; fall back to D = I
-        best.d = s
-            .blocks()
-            .iter()
-            .map(|b| {
-                let r = if b.is_scalar() { b.rows } else { 1 };
-                Mat::from_fn(r, r, |a, c| C64::new(if a == c { 1.0 } else { 0.0 }, 0.0))
-            })
-            .collect();
-        verify_scalings(m, s, &best).expect("D = I gives sigma_max")
-    });
-    let osb = hi;
+    if let Some((b, e)) = verify_scalings(m, s, &osb) {
+        return Ok((osb, b, e));
+    }
+    let eye = Scalings {
+        d: identity_scalings(s),
+        g: empty_g(s),
+    };
+    match verify_scalings(m, s, &eye) {
+        Some((b, e)) => Ok((eye, b, e)),
+        None => Err(RobustError::Numerical(
+            "no upper bound of mu could be certified: neither Osborne's scalings nor D = I \
+             passed the eigenvalue check (M^H M overflows or the eigenvalue solver failed)"
+                .into(),
+        )),
+    }
+}
+
+fn upper_bound_search(
+    m: MatRef<'_, C64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+    lower_hint: f64,
+    start: Option<&Scalings>,
+) -> Result<UpperBound> {
+    let d0 = osborne(m, s);
     let use_g = opts.use_g && s.has_real();
-    if opts.optimise_upper && opts.fast_complex && hi > 0.0 && hi - lower_hint > opts.tol * hi {
+    // (scalings, verified bound, relative eigenvalue, σ̄ at Osborne's scalings)
+    let mut fast_done: Option<(Scalings, f64, f64, f64)> = None;
+    let mut fast_fallback: Option<(Scalings, f64, f64)> = None;
+    if opts.optimise_upper && opts.fast_complex {
         let warm = start
             .filter(|st| st.d.len() == s.len())
             .map(|st| st.d.as_slice());
         let stop_at = lower_hint * (1.0 + opts.fast_tol.max(opts.tol));
-        let fast = fast_complex_upper(m, s, &best.d, warm, opts.fast_iterations, stop_at, hi);
-        if let Some((d, _)) = fast {
-            let cand = Scalings { d, g: empty_g(s) };
+        // σ̄ at Osborne's scalings is evaluated by the fast bound itself; Osborne's
+        // certificate is formed only when the optimised one does not beat that σ̄
+        let fast = fast_complex_upper(m, s, &d0, warm, opts.fast_iterations, stop_at, None);
+        if let Some(fu) = fast {
+            let cand = Scalings {
+                d: fu.d,
+                g: empty_g(s),
+            };
             if let Some((b, e)) = verify_scalings(m, s, &cand) {
-                if b < hi {
-                    hi = b;
-                    eig = e;
-                    best = cand;
+                if !fu.improved {
+                    // the candidate is Osborne's D itself (through θ and back)
+                    fast_done = Some((cand, b, e, b));
+                } else if b <= fu.sigma0 {
+                    fast_done = Some((cand, b, e, fu.sigma0));
+                } else {
+                    fast_fallback = Some((cand, b, e));
                 }
             }
         }
-        if !use_g {
-            return UpperBound {
-                value: hi,
-                scalings: best,
-                lmi_max_eig: eig,
-                osborne: osb,
-            };
-        }
     }
-    let scale = hi;
-    if !opts.optimise_upper || hi == 0.0 || hi - lower_hint <= opts.tol * hi {
-        return UpperBound {
+    let (mut best, mut hi, mut eig, osb) = match fast_done {
+        Some(x) => x,
+        None => {
+            let (sc, b, e) = verified_start(m, s, d0)?;
+            match fast_fallback {
+                Some((c, bf, ef)) if bf < b => (c, bf, ef, b),
+                _ => (sc, b, e, b),
+            }
+        }
+    };
+    if opts.optimise_upper && opts.fast_complex && !use_g {
+        return Ok(UpperBound {
             value: hi,
             scalings: best,
             lmi_max_eig: eig,
             osborne: osb,
-        };
+        });
+    }
+    let scale = hi;
+    if !opts.optimise_upper || hi == 0.0 || hi - lower_hint <= opts.tol * hi {
+        return Ok(UpperBound {
+            value: hi,
+            scalings: best,
+            lmi_max_eig: eig,
+            osborne: osb,
+        });
     }
     // work on M / scale so that the bounds are O(1); G scales with the matrix
     let mn = Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / scale);
@@ -403,12 +481,12 @@ fn upper_bound_unchecked(
             Feasibility::Infeasible | Feasibility::Undecided => lo = mid,
         }
     }
-    UpperBound {
+    Ok(UpperBound {
         value: hi,
         scalings: best,
         lmi_max_eig: eig,
         osborne: osb,
-    }
+    })
 }
 
 /// Deterministic pseudo-random numbers in [−1, 1) (a 64-bit LCG), for the starts of the
@@ -559,14 +637,19 @@ fn build_q(s: &BlockStructure, a: &[C64], w: &[C64], q: &[f64]) -> Mat<C64> {
     out
 }
 
-/// σ̄ of the block-diagonal Δ, block by block.
+/// σ̄ of a block-diagonal Δ = cQ with Q from [`build_q`], block by block: a scalar block
+/// δI has σ̄ = |δ|, and Q's full blocks are rank one (w_i a_iᴴ/(‖a_i‖‖w_i‖), or a single unit
+/// entry), whose σ̄ is the Frobenius norm.
 fn structured_norm(s: &BlockStructure, delta: &Mat<C64>) -> f64 {
     let mut out = 0.0f64;
     for (i, b) in s.blocks().iter().enumerate() {
-        let sub = delta
-            .as_ref()
-            .submatrix(s.w_offset(i), s.z_offset(i), b.rows, b.cols);
-        out = out.max(sigma_max(sub));
+        let (wo, zo) = (s.w_offset(i), s.z_offset(i));
+        let v = if b.is_scalar() {
+            delta[(wo, zo)].norm()
+        } else {
+            fro(delta.as_ref().submatrix(wo, zo, b.rows, b.cols))
+        };
+        out = out.max(v);
     }
     out
 }
@@ -615,7 +698,19 @@ fn residual(m: MatRef<'_, C64>, delta: &Mat<C64>) -> f64 {
     sigma_min(imd.as_ref())
 }
 
-fn lower_bound_unchecked(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> LowerBound {
+/// The lower bound, and σ̄(M) when it was computed (for the upper bound's D = I candidate).
+///
+/// Each start's power iteration ends with a structured Q whose eigenvalue of MQ is estimated
+/// by the Rayleigh quotient λ ≈ aᴴMQa at the iteration's vector a (‖a‖ = 1; at a fixed point
+/// of the iteration MQa = λa exactly); the eigenvalue problem of MQ, which gives the exact
+/// destabilising Δ, is solved only for the starts in decreasing order of |λ| until one
+/// yields a Δ (a start whose estimate is within 1e-6 of the best is solved too, in case the
+/// estimates are inexact).
+fn lower_bound_unchecked(
+    m: MatRef<'_, C64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+) -> (LowerBound, Option<f64>) {
     let nreal = s
         .blocks()
         .iter()
@@ -628,11 +723,17 @@ fn lower_bound_unchecked(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOption
         residual: f64::NAN,
     };
     if fro(m) == 0.0 {
-        return best;
+        return (best, Some(0.0));
     }
     let mut rng = Lcg(0x5eed_1234_abcd_0001);
     // first start: the top right singular vector of M
-    let v0: Option<Vec<C64>> = crate::herm::top_right_singular_vector(m);
+    let top = crate::herm::top_right_singular_vector(m);
+    let sigma_m = top.as_ref().map(|t| t.0);
+    let v0: Option<Vec<C64>> = top.map(|t| t.1);
+    // (|λ| estimate, Q) per start
+    let mut qs: Vec<(f64, Mat<C64>)> = Vec::with_capacity(opts.lower_starts.max(1));
+    let mut qa = vec![C64::new(0.0, 0.0); nw];
+    let mut mqa = vec![C64::new(0.0, 0.0); nz];
     for start in 0..opts.lower_starts.max(1) {
         let mut b: Vec<C64> = match (&v0, start) {
             (Some(v), 0) => v.clone(),
@@ -699,20 +800,30 @@ fn lower_bound_unchecked(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOption
                 break;
             }
         }
-        for cand in [build_q(s, &a, &w, &q)] {
-            if let Some((val, delta)) = candidate(m, s, &cand) {
-                if val > best.value {
-                    best = LowerBound {
-                        value: val,
-                        delta: Some(delta),
-                        residual: f64::NAN,
-                    };
-                }
+        let qm = build_q(s, &a, &w, &q);
+        matvec_into(qm.as_ref(), &a, &mut qa);
+        matvec_into(m, &qa, &mut mqa);
+        let est = dot(&a, &mqa).norm() / dot(&a, &a).re.max(f64::MIN_POSITIVE);
+        qs.push((if est.is_nan() { 0.0 } else { est }, qm));
+    }
+    qs.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let top_est = qs.first().map_or(0.0, |x| x.0);
+    for (k, (est, qm)) in qs.iter().enumerate() {
+        if k > 0 && best.delta.is_some() && *est < top_est * (1.0 - 1e-6) {
+            break;
+        }
+        if let Some((val, delta)) = candidate(m, s, qm) {
+            if val > best.value {
+                best = LowerBound {
+                    value: val,
+                    delta: Some(delta),
+                    residual: f64::NAN,
+                };
             }
         }
     }
     if let Some(d) = &best.delta {
         best.residual = residual(m, d);
     }
-    best
+    (best, sigma_m)
 }

@@ -368,16 +368,27 @@ fn scalings_of(lay: &Layout, th: &[f64], n: usize) -> Vec<Mat<C64>> {
         .collect()
 }
 
-/// Minimise σ̄(T_z M T_w⁻¹) from the scalings `d0` (or `warm`, when better) by BFGS on the
-/// smoothed objective with τ = 3e-3 then 1e-4 (continuation: each stage starts from the last;
-/// τ = 1e-4 costs at most τ ln n ≈ 2e-4 relative in the bound), then on ln σ̄ itself; from a
-/// warm start the first stage is skipped and the other two end at a gain of 1e-6 (not 1e-7)
-/// over three iterations (on the 1000-frequency benchmark sweep this takes a quarter of the
-/// σ̄ evaluations off and moves the sum of the upper bounds by 6e-6 relative). Returns the LMI
-/// scalings D_i = T_iᴴT_i of the best point by σ̄ and that σ̄ (not yet verified).
+/// The result of [`fast_complex_upper`].
+pub(crate) struct FastUpper {
+    /// The LMI scalings D_i = T_iᴴT_i of the best point by σ̄.
+    pub d: Vec<Mat<C64>>,
+    /// σ̄ at the start `d0` (the caller's value when given, else evaluated).
+    pub sigma0: f64,
+    /// Whether the result differs from `d0` (a better warm start or a BFGS step).
+    pub improved: bool,
+}
+
+/// Minimise σ̄(T_z M T_w⁻¹) from the scalings `d0` (or a warm start, when better) by BFGS on
+/// the smoothed objective with τ = 3e-3 then 1e-4 (continuation: each stage starts from the
+/// last; τ = 1e-4 costs at most τ ln n ≈ 2e-4 relative in the bound), then on ln σ̄ itself;
+/// from a warm start the first stage is skipped and the other two end at a gain of 1e-6 (not
+/// 1e-7) over three iterations (on the 1000-frequency benchmark sweep this takes a quarter of
+/// the σ̄ evaluations off and moves the sum of the upper bounds by 6e-6 relative). Returns the
+/// scalings of the best point by σ̄ and that σ̄ (not yet verified).
 /// `stop_at`: stop as soon as σ̄ ≤ stop_at (e.g. the lower bound: nothing to gain).
 /// `sigma0`: σ̄ at `d0` (or an upper bound on it, such as the caller's verified value), so that
 /// it is not evaluated again. `None` if the start is not positive definite.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fast_complex_upper(
     m: MatRef<'_, C64>,
     s: &BlockStructure,
@@ -385,12 +396,16 @@ pub(crate) fn fast_complex_upper(
     warm: Option<&[Mat<C64>]>,
     max_iter: usize,
     stop_at: f64,
-    sigma0: f64,
-) -> Option<(Vec<Mat<C64>>, f64)> {
+    sigma0: Option<f64>,
+) -> Option<FastUpper> {
     let lay = Layout::new(s);
     let mut th = theta_of(&lay, d0)?;
     let work = RefCell::new(Work::new(&lay, s.delta_cols(), s.delta_rows()));
     let pb = Problem { m, s, lay, work };
+    let sigma0 = match sigma0 {
+        Some(v) => v,
+        None => pb.eval(&th, 0.0)?.sigma,
+    };
     let mut best_sigma = sigma0;
     // the warm start (e.g. a neighbouring frequency's scalings) when it is better
     let mut warmed = false;
@@ -426,7 +441,11 @@ pub(crate) fn fast_complex_upper(
         }
     }
     let d = scalings_of(&pb.lay, &best_th, s.len());
-    Some((d, best_sigma))
+    Some(FastUpper {
+        d,
+        sigma0,
+        improved: best_sigma < sigma0,
+    })
 }
 
 /// One stage of the continuation: the smoothing τ, the relative gain over three iterations
