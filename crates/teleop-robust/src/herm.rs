@@ -4,7 +4,6 @@
 
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors};
 use faer::{Mat, MatRef, Par};
 use num_complex::Complex64 as C64;
@@ -80,30 +79,18 @@ pub(crate) fn hermitian_part(a: MatRef<'_, C64>) -> Mat<C64> {
     })
 }
 
-/// Largest eigenvalue of a Hermitian matrix (−∞ for an empty one).
+/// Largest eigenvalue of a Hermitian matrix (−∞ for an empty one, NaN if the eigenvalue
+/// iteration fails), by [`HermEig`] on its Hermitian part (A + Aᴴ)/2.
 pub(crate) fn lambda_max(a: MatRef<'_, C64>) -> f64 {
     if a.nrows() == 0 {
         return f64::NEG_INFINITY;
     }
     let h = hermitian_part(a);
-    let n = h.nrows();
-    let mut ev = Diag::<C64>::zeros(n);
-    let mut buf = MemBuffer::new(self_adjoint_evd_scratch::<C64>(
-        n,
-        ComputeEigenvectors::No,
-        Par::Seq,
-        Default::default(),
-    ));
-    match self_adjoint_evd(
-        h.as_ref(),
-        ev.as_mut(),
-        None,
-        Par::Seq,
-        MemStack::new(&mut buf),
-        Default::default(),
-    ) {
-        Ok(()) => (0..n).map(|k| ev[k].re).fold(f64::NEG_INFINITY, f64::max),
-        Err(_) => f64::NAN,
+    let mut eig = HermEig::new(h.nrows());
+    if eig.eigenvalues(h.as_ref()) {
+        eig.values[0]
+    } else {
+        f64::NAN
     }
 }
 
@@ -133,36 +120,22 @@ fn singular_values(a: MatRef<'_, C64>) -> Option<Vec<f64>> {
     Some((0..k).map(|i| sv[i].re).collect())
 }
 
-/// The largest singular value of A and its right singular vector (computed sequentially), or
-/// `None` for an empty matrix or an SVD that did not converge.
+/// The largest singular value of A and its right singular vector, from the largest
+/// eigenpair of AᴴA by [`HermEig`] (σ̄ = √λ_max; the squaring costs no accuracy in the
+/// largest singular value), or `None` for an empty matrix or a failed eigenvalue iteration.
 pub(crate) fn top_right_singular_vector(a: MatRef<'_, C64>) -> Option<(f64, Vec<C64>)> {
     let (m, n) = (a.nrows(), a.ncols());
-    let k = m.min(n);
-    if k == 0 {
+    if m == 0 || n == 0 {
         return None;
     }
-    let mut sv = Diag::<C64>::zeros(k);
-    let mut v = Mat::<C64>::zeros(n, k);
-    let mut buf = MemBuffer::new(svd_scratch::<C64>(
-        m,
-        n,
-        ComputeSvdVectors::No,
-        ComputeSvdVectors::Thin,
-        Par::Seq,
-        Default::default(),
-    ));
-    svd(
-        a,
-        sv.as_mut(),
-        None,
-        Some(v.as_mut()),
-        Par::Seq,
-        MemStack::new(&mut buf),
-        Default::default(),
-    )
-    .ok()?;
-    let top = (0..k).max_by(|&i, &j| sv[i].re.total_cmp(&sv[j].re))?;
-    Some((sv[top].re, (0..n).map(|i| v[(i, top)]).collect()))
+    let g = a.adjoint() * a;
+    let mut eig = HermEig::new(n);
+    if !eig.eigenvalues(g.as_ref()) {
+        return None;
+    }
+    let mut v = vec![Vec::new()];
+    eig.top_vectors(1, &mut v);
+    Some((eig.values[0].max(0.0).sqrt(), v.pop()?))
 }
 
 /// Largest singular value (0 for an empty matrix).
@@ -210,6 +183,400 @@ pub(crate) fn re_trace(a: &Mat<C64>) -> f64 {
     (0..a.nrows()).map(|i| a[(i, i)].re).sum()
 }
 
+/// A small dense Hermitian eigensolver for the μ routines' repeated 10 × 10-sized problems,
+/// with a workspace allocated once: all eigenvalues, and eigenvectors only for the largest few
+/// (what the σ̄ evaluations of the fast upper bound need).
+///
+/// Method (Golub & Van Loan 2013, Matrix Computations, 4th ed.): Householder reduction of the
+/// Hermitian A to tridiagonal form T = Qᴴ A Q (Sec. 8.3.1), a diagonal unitary phase scaling
+/// that makes T real symmetric, the implicit symmetric QR algorithm with the Wilkinson shift
+/// (Algorithms 8.3.2–8.3.3) for the eigenvalues, and inverse iteration on the real tridiagonal
+/// (Sec. 8.2.2, with re-orthogonalisation within clusters as in LAPACK's `dstein`) for the
+/// requested eigenvectors, carried back through the phases and the reflectors. All steps are
+/// backward stable, so the eigenvalues carry an error of a modest multiple of n ε ‖A‖, as those of
+/// a full dense solver.
+pub(crate) struct HermEig {
+    n: usize,
+    /// Working copy of A (column-major n × n), overwritten by the reduction.
+    a: Vec<C64>,
+    /// The Householder vectors u_k (column k, entries k+1..n) and their β_k = 2/uᴴu
+    /// (0: no reflection).
+    u: Vec<C64>,
+    beta: Vec<f64>,
+    /// The phases δ_k of T' = Dᴴ T D, and T' itself (diagonal, off-diagonal).
+    phase: Vec<C64>,
+    diag: Vec<f64>,
+    off: Vec<f64>,
+    /// Work arrays of the reduction, the QR iteration and the inverse iteration.
+    p: Vec<C64>,
+    sub: Vec<C64>,
+    wd: Vec<f64>,
+    we: Vec<f64>,
+    y: Vec<f64>,
+    lu: Vec<[f64; 5]>,
+    /// The eigenvalues, in decreasing order.
+    pub(crate) values: Vec<f64>,
+}
+
+impl HermEig {
+    /// A solver for n × n matrices.
+    pub(crate) fn new(n: usize) -> HermEig {
+        HermEig {
+            n,
+            a: vec![C64::new(0.0, 0.0); n * n],
+            u: vec![C64::new(0.0, 0.0); n * n],
+            beta: vec![0.0; n],
+            phase: vec![C64::new(1.0, 0.0); n],
+            diag: vec![0.0; n],
+            off: vec![0.0; n],
+            p: vec![C64::new(0.0, 0.0); n],
+            sub: vec![C64::new(0.0, 0.0); n],
+            wd: vec![0.0; n],
+            we: vec![0.0; n],
+            y: vec![0.0; n * n],
+            lu: vec![[0.0; 5]; n],
+            values: vec![0.0; n],
+        }
+    }
+
+    /// The eigenvalues of the Hermitian `a` (n × n; its lower triangle and diagonal are read)
+    /// into [`HermEig::values`], decreasing. `false` if an entry is not finite or the QR
+    /// iteration did not converge.
+    pub(crate) fn eigenvalues(&mut self, a: MatRef<'_, C64>) -> bool {
+        let n = self.n;
+        debug_assert!(a.nrows() == n && a.ncols() == n);
+        if n == 0 {
+            return true;
+        }
+        for j in 0..n {
+            for i in j..n {
+                let v = if i == j {
+                    C64::new(a[(i, i)].re, 0.0)
+                } else {
+                    a[(i, j)]
+                };
+                if !(v.re.is_finite() && v.im.is_finite()) {
+                    return false;
+                }
+                self.a[i + j * n] = v;
+                self.a[j + i * n] = v.conj();
+            }
+        }
+        self.tridiagonalise();
+        self.wd.copy_from_slice(&self.diag);
+        self.we.copy_from_slice(&self.off);
+        if !tridiagonal_qr(&mut self.wd, &mut self.we) {
+            return false;
+        }
+        self.values.copy_from_slice(&self.wd);
+        self.values.sort_by(|x, y| y.total_cmp(x));
+        true
+    }
+
+    /// Householder reduction of `self.a` to tridiagonal form, then the phases: fills `u`,
+    /// `beta`, `phase`, `diag`, `off`.
+    fn tridiagonalise(&mut self) {
+        let n = self.n;
+        let a = &mut self.a;
+        let sub = &mut self.sub;
+        for k in 0..n.saturating_sub(1) {
+            let m = n - k - 1;
+            let col = (k + 1) + k * n;
+            let alpha = a[col];
+            let tail: f64 = (1..m).map(|i| a[col + i].norm_sqr()).sum();
+            self.beta[k] = 0.0;
+            if tail == 0.0 {
+                sub[k] = alpha;
+                continue;
+            }
+            let xn = (alpha.norm_sqr() + tail).sqrt();
+            let ph = if alpha.norm() > 0.0 {
+                alpha / alpha.norm()
+            } else {
+                C64::new(1.0, 0.0)
+            };
+            let gamma = -ph * xn;
+            // u = x − γ e₁, β = 2/uᴴu with uᴴu = 2‖x‖(‖x‖ + |α|)
+            let uk = &mut self.u[k * n..(k + 1) * n];
+            uk[k + 1] = alpha - gamma;
+            for i in 1..m {
+                uk[k + 1 + i] = a[col + i];
+            }
+            let beta = 1.0 / (xn * (xn + alpha.norm()));
+            self.beta[k] = beta;
+            sub[k] = gamma;
+            // trailing block B (rows/cols k+1..n): B ← B − u wᴴ − w uᴴ with p = β B u,
+            // w = p − (β/2)(uᴴp) u
+            let pv = &mut self.p[..m];
+            pv.iter_mut().for_each(|x| *x = C64::new(0.0, 0.0));
+            for j in 0..m {
+                let uj = uk[k + 1 + j];
+                let cj = (k + 1 + j) * n + k + 1;
+                for i in 0..m {
+                    pv[i] += a[cj + i] * uj;
+                }
+            }
+            let mut upc = C64::new(0.0, 0.0);
+            for i in 0..m {
+                pv[i] *= beta;
+                upc += uk[k + 1 + i].conj() * pv[i];
+            }
+            let kk = 0.5 * beta * upc.re;
+            for i in 0..m {
+                pv[i] -= uk[k + 1 + i] * kk;
+            }
+            for j in 0..m {
+                let (uj, wj) = (uk[k + 1 + j].conj(), pv[j].conj());
+                let cj = (k + 1 + j) * n + k + 1;
+                for i in 0..m {
+                    a[cj + i] -= uk[k + 1 + i] * wj + pv[i] * uj;
+                }
+            }
+        }
+        for k in 0..n {
+            self.diag[k] = a[k + k * n].re;
+        }
+        // phases: δ₀ = 1, δ_{k+1} = δ_k γ_k/|γ_k| makes (Dᴴ T D)_{k+1,k} = |γ_k|
+        self.phase[0] = C64::new(1.0, 0.0);
+        for k in 0..n.saturating_sub(1) {
+            let g = sub[k];
+            let r = g.norm();
+            self.off[k] = r;
+            self.phase[k + 1] = if r > 0.0 {
+                self.phase[k] * (g / r)
+            } else {
+                self.phase[k]
+            };
+        }
+        if n > 0 {
+            self.off[n - 1] = 0.0;
+        }
+    }
+
+    /// Unit eigenvectors of the `k` largest eigenvalues (after [`HermEig::eigenvalues`]), into
+    /// `out[j]` (length n each; j = 0 the largest), by inverse iteration on the real
+    /// tridiagonal T' with re-orthogonalisation against the vectors of eigenvalues closer than
+    /// 1e-3 ‖T‖ (as LAPACK's `dstein`), carried back as Q D y.
+    pub(crate) fn top_vectors(&mut self, k: usize, out: &mut [Vec<C64>]) {
+        let n = self.n;
+        let k = k.min(n);
+        let tnorm = (0..n)
+            .map(|i| {
+                self.diag[i].abs()
+                    + self.off[i].abs()
+                    + if i > 0 { self.off[i - 1].abs() } else { 0.0 }
+            })
+            .fold(0.0f64, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let cluster = 1e-3 * tnorm;
+        let mut seed: u64 = 0x243f_6a88_85a3_08d3;
+        let mut prev_shift = f64::INFINITY;
+        let mut first_in_cluster = 0;
+        for j in 0..k {
+            // separate (numerically) equal eigenvalues so that the solves differ
+            let mut lam = self.values[j];
+            if j > 0 && prev_shift - lam < 10.0 * f64::EPSILON * tnorm {
+                lam = prev_shift - 10.0 * f64::EPSILON * tnorm;
+            }
+            if j == 0 || self.values[j - 1] - self.values[j] > cluster {
+                first_in_cluster = j;
+            }
+            prev_shift = lam;
+            let (done, rest) = self.y.split_at_mut(j * n);
+            let y = &mut rest[..n];
+            for v in y.iter_mut() {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            }
+            factor_shifted(&self.diag, &self.off, lam, tnorm, &mut self.lu);
+            for _ in 0..3 {
+                solve_shifted(&self.lu, y);
+                for c in first_in_cluster..j {
+                    let yc = &done[c * n..(c + 1) * n];
+                    let d: f64 = y.iter().zip(yc).map(|(a, b)| a * b).sum();
+                    y.iter_mut().zip(yc).for_each(|(a, b)| *a -= d * b);
+                }
+                let nrm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if !(nrm > 0.0 && nrm.is_finite()) {
+                    y.iter_mut().for_each(|v| *v = 0.0);
+                    y[j % n] = 1.0;
+                    continue;
+                }
+                y.iter_mut().for_each(|v| *v /= nrm);
+            }
+            // back: v = Q D y, Q = P₀ P₁ ⋯ P_{n−2}
+            let v = &mut out[j];
+            v.clear();
+            v.extend((0..n).map(|i| self.phase[i] * y[i]));
+            for r in (0..n.saturating_sub(1)).rev() {
+                let beta = self.beta[r];
+                if beta == 0.0 {
+                    continue;
+                }
+                let ur = &self.u[r * n..(r + 1) * n];
+                let mut dot = C64::new(0.0, 0.0);
+                for i in r + 1..n {
+                    dot += ur[i].conj() * v[i];
+                }
+                dot *= beta;
+                for i in r + 1..n {
+                    v[i] -= ur[i] * dot;
+                }
+            }
+        }
+    }
+}
+
+/// LU factors with partial pivoting of the tridiagonal T − λI (diagonal `d`, off-diagonal
+/// `e`), as LAPACK's `dgttrf` stores them, per row i: [U_ii, U_i,i+1, U_i,i+2, L_i+1,i,
+/// 1 if rows i and i+1 were interchanged else 0]. A pivot below ε‖T‖ is replaced by ±ε‖T‖
+/// (the shift is an eigenvalue, so T − λI is singular to rounding: that is what makes inverse
+/// iteration converge in a step or two).
+fn factor_shifted(d: &[f64], e: &[f64], lam: f64, tnorm: f64, lu: &mut [[f64; 5]]) {
+    let n = d.len();
+    let tiny = f64::EPSILON * tnorm;
+    let guard = |p: f64| {
+        if p.abs() < tiny {
+            if p < 0.0 {
+                -tiny
+            } else {
+                tiny
+            }
+        } else {
+            p
+        }
+    };
+    for i in 0..n {
+        lu[i] = [
+            d[i] - lam,
+            if i + 1 < n { e[i] } else { 0.0 },
+            0.0,
+            0.0,
+            0.0,
+        ];
+    }
+    for i in 0..n.saturating_sub(1) {
+        let sub = e[i];
+        if lu[i][0].abs() >= sub.abs() {
+            let p = guard(lu[i][0]);
+            lu[i][0] = p;
+            let f = sub / p;
+            lu[i][3] = f;
+            lu[i + 1][0] -= f * lu[i][1];
+        } else {
+            let f = lu[i][0] / sub;
+            lu[i][0] = sub;
+            lu[i][3] = f;
+            let t = lu[i][1];
+            lu[i][1] = lu[i + 1][0];
+            lu[i + 1][0] = t - f * lu[i + 1][0];
+            if i + 2 < n {
+                lu[i][2] = lu[i + 1][1];
+                lu[i + 1][1] *= -f;
+            }
+            lu[i][4] = 1.0;
+        }
+    }
+    if n > 0 {
+        lu[n - 1][0] = guard(lu[n - 1][0]);
+    }
+}
+
+/// Solve (T − λI) y = b in place from [`factor_shifted`]'s factors (LAPACK's `dgttrs`).
+fn solve_shifted(lu: &[[f64; 5]], y: &mut [f64]) {
+    let n = y.len();
+    for i in 0..n.saturating_sub(1) {
+        if lu[i][4] == 0.0 {
+            y[i + 1] -= lu[i][3] * y[i];
+        } else {
+            let t = y[i];
+            y[i] = y[i + 1];
+            y[i + 1] = t - lu[i][3] * y[i];
+        }
+    }
+    for i in (0..n).rev() {
+        let mut v = y[i];
+        if i + 1 < n {
+            v -= lu[i][1] * y[i + 1];
+        }
+        if i + 2 < n {
+            v -= lu[i][2] * y[i + 2];
+        }
+        y[i] = v / lu[i][0];
+    }
+}
+
+/// The eigenvalues of the real symmetric tridiagonal matrix with diagonal `d` and
+/// off-diagonal `e` (e[k] couples k and k+1; e[n−1] unused), into `d` (unordered), by the
+/// implicit symmetric QR algorithm with the Wilkinson shift (Golub & Van Loan 2013,
+/// Algorithms 8.3.2–8.3.3), deflating where |e_k| ≤ ε(|d_k| + |d_{k+1}|). `false` if it does
+/// not converge in 30 n steps. `e` is destroyed.
+pub(crate) fn tridiagonal_qr(d: &mut [f64], e: &mut [f64]) -> bool {
+    let n = d.len();
+    if n < 2 {
+        return true;
+    }
+    let eps = f64::EPSILON;
+    let mut hi = n - 1;
+    let mut steps = 0;
+    while hi > 0 {
+        if e[hi - 1].abs() <= eps * (d[hi - 1].abs() + d[hi].abs()) {
+            e[hi - 1] = 0.0;
+            hi -= 1;
+            continue;
+        }
+        let mut lo = hi - 1;
+        while lo > 0 && e[lo - 1].abs() > eps * (d[lo - 1].abs() + d[lo].abs()) {
+            lo -= 1;
+        }
+        if lo > 0 {
+            e[lo - 1] = 0.0;
+        }
+        steps += 1;
+        if steps > 30 * n {
+            return false;
+        }
+        // Wilkinson shift: the eigenvalue of the trailing 2 × 2 nearer d[hi]
+        let dl = 0.5 * (d[hi - 1] - d[hi]);
+        let b = e[hi - 1];
+        let den = dl + if dl >= 0.0 { 1.0 } else { -1.0 } * hyp(dl, b);
+        let mu = d[hi] - b * b / den;
+        // the implicit step on lo..=hi: chase the bulge down with Givens rotations
+        let mut x = d[lo] - mu;
+        let mut z = e[lo];
+        for k in lo..hi {
+            let r = hyp(x, z);
+            let (c, s) = if r > 0.0 { (x / r, -z / r) } else { (1.0, 0.0) };
+            if k > lo {
+                e[k - 1] = r;
+            }
+            let (ak, ak1, bk) = (d[k], d[k + 1], e[k]);
+            let (cc, ss, cs) = (c * c, s * s, c * s);
+            d[k] = cc * ak - 2.0 * cs * bk + ss * ak1;
+            d[k + 1] = ss * ak + 2.0 * cs * bk + cc * ak1;
+            e[k] = cs * (ak - ak1) + (cc - ss) * bk;
+            if k + 1 < hi {
+                x = e[k];
+                z = -s * e[k + 1];
+                e[k + 1] *= c;
+            }
+        }
+    }
+    true
+}
+
+/// √(x² + z²) without overflow or underflow (the plain formula when it is safe).
+fn hyp(x: f64, z: f64) -> f64 {
+    let r2 = x * x + z * z;
+    if r2.is_normal() && r2 < 1e300 {
+        r2.sqrt()
+    } else {
+        x.hypot(z)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,5 +602,96 @@ mod tests {
         }
         let neg = Mat::from_fn(2, 2, |i, j| C64::new(if i == j { -1.0 } else { 0.0 }, 0.0));
         assert!(chol(neg.as_ref()).is_none());
+    }
+
+    fn rand_herm(n: usize, seed: u64) -> Mat<C64> {
+        let mut x = seed
+            .wrapping_mul(2862933555777941757)
+            .wrapping_add(3037000493);
+        let mut next = move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let b = Mat::from_fn(n, n, |_, _| C64::new(next(), next()));
+        hermitian_part(b.as_ref())
+    }
+
+    /// Check [`HermEig`] against faer's dense Hermitian eigensolver (eigenvalues) and by the
+    /// residuals ‖Av − λv‖ and the orthonormality of the returned vectors.
+    fn check_eig(a: &Mat<C64>, k: usize, what: &str) {
+        let n = a.nrows();
+        let mut eig = HermEig::new(n);
+        assert!(eig.eigenvalues(a.as_ref()), "{what}");
+        let mut want: Vec<f64> = a.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        want.sort_by(|x, y| y.total_cmp(x));
+        let scale = fro(a.as_ref()).max(1e-300);
+        for (g, w) in eig.values.iter().zip(&want) {
+            assert!((g - w).abs() <= 1e-13 * scale, "{what}: {g} vs {w}");
+        }
+        let mut vecs = vec![Vec::new(); k];
+        eig.top_vectors(k, &mut vecs);
+        for j in 0..k {
+            let v = &vecs[j];
+            let res: f64 = (0..n)
+                .map(|i| {
+                    ((0..n).map(|c| a[(i, c)] * v[c]).sum::<C64>() - v[i] * eig.values[j])
+                        .norm_sqr()
+                })
+                .sum::<f64>()
+                .sqrt();
+            assert!(res <= 1e-12 * scale, "{what}: residual {res} of vector {j}");
+            for (l, w) in vecs.iter().enumerate().take(j + 1) {
+                let d: C64 = (0..n).map(|i| w[i].conj() * v[i]).sum();
+                let want = if l == j { 1.0 } else { 0.0 };
+                assert!(
+                    (d - C64::new(want, 0.0)).norm() < 1e-10,
+                    "{what}: <v{l}, v{j}> = {d}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn hermitian_eigensolver_matches_faer_with_small_residuals() {
+        for (n, seed) in [(1, 1), (2, 2), (3, 3), (5, 4), (10, 5), (10, 6), (17, 7)] {
+            let a = rand_herm(n, seed);
+            check_eig(&a, n.min(4), &format!("random {n}"));
+            // AᴴA-like positive semidefinite, as in the σ̄ evaluations
+            let p = &a * &a;
+            check_eig(
+                &hermitian_part(p.as_ref()),
+                n.min(3),
+                &format!("squared {n}"),
+            );
+        }
+        // a multiple top eigenvalue and a tight cluster: U diag(3, 3, 3 − 1e-9, 1, −2, 0) Uᴴ
+        let u = rand_herm(6, 11);
+        let (q, _) = {
+            let qr = u.qr();
+            (qr.compute_Q(), ())
+        };
+        let lam = [3.0, 3.0, 3.0 - 1e-9, 1.0, -2.0, 0.0];
+        let a = Mat::from_fn(6, 6, |i, j| {
+            (0..6)
+                .map(|k| q[(i, k)] * lam[k] * q[(j, k)].conj())
+                .sum::<C64>()
+        });
+        check_eig(&hermitian_part(a.as_ref()), 4, "clustered");
+        // already diagonal (no reflections), and zero
+        let d = Mat::from_fn(4, 4, |i, j| {
+            C64::new(
+                if i == j {
+                    [1.0, -4.0, 4.0, 0.5][i]
+                } else {
+                    0.0
+                },
+                0.0,
+            )
+        });
+        check_eig(&d, 2, "diagonal");
+        check_eig(&Mat::<C64>::zeros(3, 3), 3, "zero");
+        assert_eq!(lambda_max(d.as_ref()), 4.0);
     }
 }

@@ -573,11 +573,8 @@ fn apply_aligned(
             }
             BlockKind::ComplexScalar => {
                 let xi = dot(ai, wi);
-                let ph = if xi.norm() > 0.0 {
-                    xi / xi.norm()
-                } else {
-                    C64::new(1.0, 0.0)
-                };
+                let r = xi.norm_sqr().sqrt();
+                let ph = if r > 0.0 { xi / r } else { C64::new(1.0, 0.0) };
                 let ph = if adjoint { ph.conj() } else { ph };
                 for (o, x) in oi.iter_mut().zip(src) {
                     *o = ph * x;
@@ -673,9 +670,13 @@ fn candidate(m: MatRef<'_, C64>, s: &BlockStructure, q: &Mat<C64>) -> Option<(f6
             best = Some(l);
         }
     }
-    let lam = best?;
-    // Δ = Q / λ (for real blocks λ is real: Q / Re λ keeps them real)
-    let factor = if real {
+    delta_of(s, q, best?)
+}
+
+/// Δ = Q/λ for an eigenvalue λ of MQ (for real blocks λ is real: Q / Re λ keeps them real),
+/// with 1/σ̄(Δ).
+fn delta_of(s: &BlockStructure, q: &Mat<C64>, lam: C64) -> Option<(f64, Mat<C64>)> {
+    let factor = if s.has_real() {
         C64::new(1.0 / lam.re, 0.0)
     } else {
         lam.inv()
@@ -686,6 +687,89 @@ fn candidate(m: MatRef<'_, C64>, s: &BlockStructure, q: &Mat<C64>) -> Option<(f6
         return None;
     }
     Some((1.0 / sn, delta))
+}
+
+/// An eigenvalue of the square B near λ₀, with eigenvector near x₀, by Rayleigh-quotient
+/// iteration (Golub & Van Loan 2013, Sec. 8.2.3; locally quadratic for a simple eigenvalue):
+/// x ← (B − λI)⁻¹x/‖·‖, λ ← xᴴBx, until ‖Bx − λx‖ ≤ 4nε‖B‖_F or B − λI is singular to
+/// rounding (a pivot below ε‖B‖_F in Gaussian elimination with partial pivoting). `None` if
+/// neither happens within five steps.
+fn refine_eigenvalue(b: &Mat<C64>, x0: &[C64], lam0: C64) -> Option<C64> {
+    let n = b.nrows();
+    let bn = fro(b.as_ref());
+    let nx = norm(x0);
+    if !(bn > 0.0 && bn.is_finite() && nx > 0.0 && nx.is_finite()) {
+        return None;
+    }
+    let zero = C64::new(0.0, 0.0);
+    let mut x: Vec<C64> = x0.iter().map(|v| v / nx).collect();
+    let mut lam = lam0;
+    let mut bx = vec![zero; n];
+    let mut lu = vec![zero; n * n];
+    for _ in 0..5 {
+        matvec_into(b.as_ref(), &x, &mut bx);
+        let res = bx
+            .iter()
+            .zip(&x)
+            .map(|(p, q)| (p - lam * q).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        if res <= 4.0 * n as f64 * f64::EPSILON * bn {
+            return Some(lam);
+        }
+        // (B − λI) y = x by Gaussian elimination with partial pivoting (row-major copy)
+        for i in 0..n {
+            for j in 0..n {
+                lu[i * n + j] = b[(i, j)] - if i == j { lam } else { zero };
+            }
+        }
+        let mut y = x.clone();
+        for c in 0..n {
+            let p = (c..n)
+                .max_by(|&i, &j| {
+                    lu[i * n + c]
+                        .norm_sqr()
+                        .total_cmp(&lu[j * n + c].norm_sqr())
+                })
+                .unwrap_or(c);
+            if lu[p * n + c].norm_sqr().sqrt() <= f64::EPSILON * bn {
+                return Some(lam);
+            }
+            if p != c {
+                for j in 0..n {
+                    lu.swap(p * n + j, c * n + j);
+                }
+                y.swap(p, c);
+            }
+            let piv = lu[c * n + c];
+            for i in c + 1..n {
+                let f = lu[i * n + c] / piv;
+                if f != zero {
+                    for j in c..n {
+                        let v = lu[c * n + j];
+                        lu[i * n + j] -= f * v;
+                    }
+                    let yc = y[c];
+                    y[i] -= f * yc;
+                }
+            }
+        }
+        for i in (0..n).rev() {
+            let mut v = y[i];
+            for j in i + 1..n {
+                v -= lu[i * n + j] * y[j];
+            }
+            y[i] = v / lu[i * n + i];
+        }
+        let ny = norm(&y);
+        if !(ny > 0.0 && ny.is_finite()) {
+            return None;
+        }
+        x.iter_mut().zip(&y).for_each(|(a, b)| *a = b / ny);
+        matvec_into(b.as_ref(), &x, &mut bx);
+        lam = dot(&x, &bx);
+    }
+    None
 }
 
 /// σ_min(I − MΔ): zero (to rounding) when Δ destabilises the loop.
@@ -730,8 +814,8 @@ fn lower_bound_unchecked(
     let top = crate::herm::top_right_singular_vector(m);
     let sigma_m = top.as_ref().map(|t| t.0);
     let v0: Option<Vec<C64>> = top.map(|t| t.1);
-    // (|λ| estimate, Q) per start
-    let mut qs: Vec<(f64, Mat<C64>)> = Vec::with_capacity(opts.lower_starts.max(1));
+    // (|λ| estimate, Q, the iteration's a, the estimate λ = aᴴMQa) per start
+    let mut qs: Vec<(f64, Mat<C64>, Vec<C64>, C64)> = Vec::with_capacity(opts.lower_starts.max(1));
     let mut qa = vec![C64::new(0.0, 0.0); nw];
     let mut mqa = vec![C64::new(0.0, 0.0); nz];
     for start in 0..opts.lower_starts.max(1) {
@@ -803,16 +887,24 @@ fn lower_bound_unchecked(
         let qm = build_q(s, &a, &w, &q);
         matvec_into(qm.as_ref(), &a, &mut qa);
         matvec_into(m, &qa, &mut mqa);
-        let est = dot(&a, &mqa).norm() / dot(&a, &a).re.max(f64::MIN_POSITIVE);
-        qs.push((if est.is_nan() { 0.0 } else { est }, qm));
+        let lam = dot(&a, &mqa) / dot(&a, &a).re.max(f64::MIN_POSITIVE);
+        let est = lam.norm();
+        qs.push((if est.is_nan() { 0.0 } else { est }, qm, a.clone(), lam));
     }
     qs.sort_by(|x, y| y.0.total_cmp(&x.0));
     let top_est = qs.first().map_or(0.0, |x| x.0);
-    for (k, (est, qm)) in qs.iter().enumerate() {
+    for (k, (est, qm, a, lam)) in qs.iter().enumerate() {
         if k > 0 && best.delta.is_some() && *est < top_est * (1.0 - 1e-6) {
             break;
         }
-        if let Some((val, delta)) = candidate(m, s, qm) {
+        // complex structures: the eigenvalue the iteration converged to, refined to rounding
+        // (a fixed point has MQa = λa); otherwise, or if that fails, the eigenvalues of MQ
+        let refined = if s.has_real() {
+            None
+        } else {
+            refine_eigenvalue(&(m * qm), a, *lam).and_then(|l| delta_of(s, qm, l))
+        };
+        if let Some((val, delta)) = refined.or_else(|| candidate(m, s, qm)) {
             if val > best.value {
                 best = LowerBound {
                     value: val,

@@ -25,9 +25,7 @@
 //! ([`crate::mu::verify_scalings`]).
 
 use crate::blocks::BlockStructure;
-use faer::diag::Diag;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
+use crate::herm::HermEig;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 use num_complex::Complex64 as C64;
@@ -129,9 +127,9 @@ struct Work {
     a: Mat<C64>,
     tm: Mat<C64>,
     x: Mat<C64>,
-    u: Mat<C64>,
-    ev: Diag<C64>,
-    buf: MemBuffer,
+    eig: HermEig,
+    /// Eigenvectors of AᴴA for the largest eigenvalues (as many as carry weight).
+    vecs: Vec<Vec<C64>>,
 }
 
 impl Work {
@@ -143,14 +141,8 @@ impl Work {
             a: Mat::zeros(nz, nw),
             tm: Mat::zeros(nz, nw),
             x: Mat::zeros(nw, nw),
-            u: Mat::zeros(nw, nw),
-            ev: Diag::zeros(nw),
-            buf: MemBuffer::new(self_adjoint_evd_scratch::<C64>(
-                nw,
-                ComputeEigenvectors::Yes,
-                Par::Seq,
-                Default::default(),
-            )),
+            eig: HermEig::new(nw),
+            vecs: vec![Vec::with_capacity(nw); nw],
         }
     }
 }
@@ -166,9 +158,8 @@ impl Problem<'_> {
             a,
             tm,
             x,
-            u: evec,
-            ev,
-            buf,
+            eig,
+            vecs,
         } = &mut *work;
         // the block factors T_i and their inverses
         for i in 0..s.len() {
@@ -231,32 +222,14 @@ impl Problem<'_> {
             C64::new(1.0, 0.0),
             Par::Seq,
         );
-        self_adjoint_evd(
-            x.as_ref(),
-            ev.as_mut(),
-            Some(evec.as_mut()),
-            Par::Seq,
-            MemStack::new(buf),
-            Default::default(),
-        )
-        .ok()?;
-        let ev = ev.column_vector();
-        let nev = ev.nrows();
-        let sv: Vec<f64> = (0..nev)
-            .map(|k| ev[nev - 1 - k].re.max(0.0).sqrt())
-            .collect();
+        if !eig.eigenvalues(x.as_ref()) {
+            return None;
+        }
+        let sv: Vec<f64> = eig.values.iter().map(|l| l.max(0.0).sqrt()).collect();
         let sig = sv[0];
         if !(sig.is_finite() && sig > 0.0) {
             return None;
         }
-        let triplet = |k: usize| -> (Vec<C64>, Vec<C64>) {
-            let vk = evec.col(nev - 1 - k);
-            let v: Vec<C64> = (0..nw).map(|j| vk[j]).collect();
-            let u: Vec<C64> = (0..nz)
-                .map(|i| (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[k])
-                .collect();
-            (u, v)
-        };
         // f = τ ln Σ σ_k^{1/τ} (τ > 0, a log-sum-exp smoothing of ln σ̄ with
         // ln σ̄ ≤ f ≤ ln σ̄ + τ ln n) or ln σ̄ (τ = 0); its gradient is the weighted mean of the
         // gradients of ln σ_k with weights σ_k^{1/τ}/Σ
@@ -278,9 +251,14 @@ impl Problem<'_> {
             wts.iter_mut().for_each(|w| w.1 /= tot);
             f = lmax + tau * tot.ln();
         }
+        // the weights are on a prefix of the decreasing σ_k: eigenvectors for those only
+        eig.top_vectors(wts.len(), vecs);
         let mut g = vec![0.0; self.lay.len];
         for &(kk, wk) in &wts {
-            let (u, v) = triplet(kk);
+            let v = &vecs[kk];
+            let u: Vec<C64> = (0..nz)
+                .map(|i| (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[kk])
+                .collect();
             for (i, b) in s.blocks().iter().enumerate() {
                 let (zo, wo) = (s.z_offset(i), s.w_offset(i));
                 let o = self.lay.start[i];
@@ -381,14 +359,17 @@ pub(crate) struct FastUpper {
 /// Minimise σ̄(T_z M T_w⁻¹) from the scalings `d0` (or a warm start, when better) by BFGS on
 /// the smoothed objective with τ = 3e-3 then 1e-4 (continuation: each stage starts from the
 /// last; τ = 1e-4 costs at most τ ln n ≈ 2e-4 relative in the bound), then on ln σ̄ itself;
-/// from a warm start the first stage is skipped and the other two end at a gain of 1e-6 (not
-/// 1e-7) over three iterations (on the 1000-frequency benchmark sweep this takes a quarter of
-/// the σ̄ evaluations off and moves the sum of the upper bounds by 6e-6 relative). Returns the
-/// scalings of the best point by σ̄ and that σ̄ (not yet verified).
+/// from a warm start (a neighbouring frequency's optimum, already close) only the τ = 1e-4
+/// stage runs, ending at a gain of 1e-6 over three iterations: on the 1000-frequency benchmark
+/// sweep the nonsmooth τ = 0 stage cost a third of the σ̄ evaluations and its removal moves the
+/// sum of the upper bounds by 4e-6 relative (the peak went down by 1e-7 relative: the smoothed
+/// minimiser is as good a point). Whatever the stage, the σ̄ reported is evaluated exactly.
+/// Returns the scalings of the best point by σ̄, σ̄ at `d0` and whether the best point differs
+/// from `d0` (not yet verified).
 /// `stop_at`: stop as soon as σ̄ ≤ stop_at (e.g. the lower bound: nothing to gain).
 /// `sigma0`: σ̄ at `d0` (or an upper bound on it, such as the caller's verified value), so that
-/// it is not evaluated again. `None` if the start is not positive definite.
-#[allow(clippy::too_many_arguments)]
+/// it is not evaluated again; `None`: evaluated here. `None` if the start is not positive
+/// definite or σ̄ cannot be evaluated there.
 pub(crate) fn fast_complex_upper(
     m: MatRef<'_, C64>,
     s: &BlockStructure,
@@ -428,7 +409,7 @@ pub(crate) fn fast_complex_upper(
         st(1e-4, 1e-7, 0.05),
         st(0.0, 1e-7, 0.01),
     ];
-    let hot = [st(1e-4, 1e-6, 0.02), st(0.0, 1e-6, 0.01)];
+    let hot = [st(1e-4, 1e-6, 0.02)];
     for stage in if warmed { &hot[..] } else { &cold[..] } {
         if best_sigma <= stop_at {
             break;
