@@ -189,15 +189,15 @@ pub(crate) fn re_trace(a: &Mat<C64>) -> f64 {
 ///
 /// Method (Golub & Van Loan 2013, Matrix Computations, 4th ed.): Householder reduction of the
 /// Hermitian A to tridiagonal form T = Qᴴ A Q (Sec. 8.3.1), a diagonal unitary phase scaling
-/// that makes T real symmetric, the implicit symmetric QR algorithm with the Wilkinson shift
-/// (Algorithms 8.3.2–8.3.3) for the eigenvalues, and inverse iteration on the real tridiagonal
+/// that makes T real symmetric, the root-free implicit QL algorithm with the Wilkinson shift
+/// ([`tridiagonal_eigenvalues`]; cf. Algorithms 8.3.2–8.3.3) for the eigenvalues, and inverse iteration on the real tridiagonal
 /// (Sec. 8.2.2, with re-orthogonalisation within clusters as in LAPACK's `dstein`) for the
 /// requested eigenvectors, carried back through the phases and the reflectors. All steps are
 /// backward stable, so the eigenvalues carry an error of a modest multiple of n ε ‖A‖, as those of
 /// a full dense solver.
 pub(crate) struct HermEig {
     n: usize,
-    /// Working copy of A (column-major n × n), overwritten by the reduction.
+    /// Working copy of A's lower triangle (column-major n × n), overwritten by the reduction.
     a: Vec<C64>,
     /// The Householder vectors u_k (column k, entries k+1..n) and their β_k = 2/uᴴu
     /// (0: no reflection).
@@ -259,13 +259,14 @@ impl HermEig {
                     return false;
                 }
                 self.a[i + j * n] = v;
-                self.a[j + i * n] = v.conj();
             }
         }
         self.tridiagonalise();
         self.wd.copy_from_slice(&self.diag);
-        self.we.copy_from_slice(&self.off);
-        if !tridiagonal_qr(&mut self.wd, &mut self.we) {
+        for (w, o) in self.we.iter_mut().zip(&self.off) {
+            *w = o * o;
+        }
+        if !tridiagonal_eigenvalues(&mut self.wd, &mut self.we) {
             return false;
         }
         self.values.copy_from_slice(&self.wd);
@@ -290,8 +291,9 @@ impl HermEig {
                 continue;
             }
             let xn = (alpha.norm_sqr() + tail).sqrt();
-            let ph = if alpha.norm() > 0.0 {
-                alpha / alpha.norm()
+            let an = alpha.norm_sqr().sqrt();
+            let ph = if an > 0.0 {
+                alpha / an
             } else {
                 C64::new(1.0, 0.0)
             };
@@ -302,34 +304,40 @@ impl HermEig {
             for i in 1..m {
                 uk[k + 1 + i] = a[col + i];
             }
-            let beta = 1.0 / (xn * (xn + alpha.norm()));
+            let beta = 1.0 / (xn * (xn + an));
             self.beta[k] = beta;
             sub[k] = gamma;
-            // trailing block B (rows/cols k+1..n): B ← B − u wᴴ − w uᴴ with p = β B u,
-            // w = p − (β/2)(uᴴp) u
+            // trailing block B (rows/cols k+1..n, its lower triangle only):
+            // B ← B − u wᴴ − w uᴴ with p = β B u, w = p − (β/2)(uᴴp) u
+            let us = &uk[k + 1..n];
             let pv = &mut self.p[..m];
             pv.iter_mut().for_each(|x| *x = C64::new(0.0, 0.0));
             for j in 0..m {
-                let uj = uk[k + 1 + j];
                 let cj = (k + 1 + j) * n + k + 1;
-                for i in 0..m {
-                    pv[i] += a[cj + i] * uj;
+                let colj = &a[cj + j..cj + m];
+                let uj = us[j];
+                let mut acc = uj * colj[0].re;
+                for ((b, &ui), pi) in colj[1..].iter().zip(&us[j + 1..]).zip(&mut pv[j + 1..]) {
+                    *pi += b * uj;
+                    acc += b.conj() * ui;
                 }
+                pv[j] += acc;
             }
             let mut upc = C64::new(0.0, 0.0);
-            for i in 0..m {
-                pv[i] *= beta;
-                upc += uk[k + 1 + i].conj() * pv[i];
+            for (pi, ui) in pv.iter_mut().zip(us) {
+                *pi *= beta;
+                upc += ui.conj() * *pi;
             }
             let kk = 0.5 * beta * upc.re;
-            for i in 0..m {
-                pv[i] -= uk[k + 1 + i] * kk;
+            for (pi, ui) in pv.iter_mut().zip(us) {
+                *pi -= ui * kk;
             }
             for j in 0..m {
-                let (uj, wj) = (uk[k + 1 + j].conj(), pv[j].conj());
+                let (uj, wj) = (us[j].conj(), pv[j].conj());
                 let cj = (k + 1 + j) * n + k + 1;
-                for i in 0..m {
-                    a[cj + i] -= uk[k + 1 + i] * wj + pv[i] * uj;
+                let colj = &mut a[cj + j..cj + m];
+                for ((b, ui), wi) in colj.iter_mut().zip(&us[j..]).zip(&pv[j..]) {
+                    *b -= ui * wj + wi * uj;
                 }
             }
         }
@@ -340,7 +348,7 @@ impl HermEig {
         self.phase[0] = C64::new(1.0, 0.0);
         for k in 0..n.saturating_sub(1) {
             let g = sub[k];
-            let r = g.norm();
+            let r = g.norm_sqr().sqrt();
             self.off[k] = r;
             self.phase[k + 1] = if r > 0.0 {
                 self.phase[k] * (g / r)
@@ -508,63 +516,95 @@ fn solve_shifted(lu: &[[f64; 5]], y: &mut [f64]) {
     }
 }
 
-/// The eigenvalues of the real symmetric tridiagonal matrix with diagonal `d` and
-/// off-diagonal `e` (e[k] couples k and k+1; e[n−1] unused), into `d` (unordered), by the
-/// implicit symmetric QR algorithm with the Wilkinson shift (Golub & Van Loan 2013,
-/// Algorithms 8.3.2–8.3.3), deflating where |e_k| ≤ ε(|d_k| + |d_{k+1}|). `false` if it does
-/// not converge in 30 n steps. `e` is destroyed.
-pub(crate) fn tridiagonal_qr(d: &mut [f64], e: &mut [f64]) -> bool {
+/// The eigenvalues of the real symmetric tridiagonal matrix with diagonal `d` and squared
+/// off-diagonal `e2` (e2[k] = e_k², e_k coupling k and k+1; e2[n−1] unused), into `d`
+/// (unordered), by the root-free implicit QL iteration of Pal, Walker and Kahan (as in
+/// LAPACK's `dsterf`; Parlett 1998, The Symmetric Eigenvalue Problem, Sec. 8.15): the QL
+/// sweep with the Wilkinson shift of the leading 2 × 2, written in the squares c², s², e_k²
+/// so that a step takes one division per row and no square root. A block deflates where
+/// e_k² ≤ ε²(|d_k| + |d_{k+1}|)²; a 2 × 2 block is solved directly. `false` if it does not
+/// converge in 30 n steps. `e2` is destroyed.
+pub(crate) fn tridiagonal_eigenvalues(d: &mut [f64], e2: &mut [f64]) -> bool {
     let n = d.len();
-    if n < 2 {
-        return true;
-    }
-    let eps = f64::EPSILON;
-    let mut hi = n - 1;
+    let eps2 = f64::EPSILON * f64::EPSILON;
+    let small = |d: &[f64], e2: &[f64], k: usize| {
+        let s = d[k].abs() + d[k + 1].abs();
+        e2[k] <= eps2 * s * s
+    };
+    let mut l = 0;
     let mut steps = 0;
-    while hi > 0 {
-        if e[hi - 1].abs() <= eps * (d[hi - 1].abs() + d[hi].abs()) {
-            e[hi - 1] = 0.0;
-            hi -= 1;
+    while l < n {
+        let mut m = l;
+        while m + 1 < n && !small(d, e2, m) {
+            m += 1;
+        }
+        if m + 1 < n {
+            e2[m] = 0.0;
+        }
+        if m == l {
+            l += 1;
             continue;
         }
-        let mut lo = hi - 1;
-        while lo > 0 && e[lo - 1].abs() > eps * (d[lo - 1].abs() + d[lo].abs()) {
-            lo -= 1;
-        }
-        if lo > 0 {
-            e[lo - 1] = 0.0;
+        if m == l + 1 {
+            let (r1, r2) = eig2(d[l], e2[l].sqrt(), d[l + 1]);
+            d[l] = r1;
+            d[l + 1] = r2;
+            e2[l] = 0.0;
+            l += 2;
+            continue;
         }
         steps += 1;
         if steps > 30 * n {
             return false;
         }
-        // Wilkinson shift: the eigenvalue of the trailing 2 × 2 nearer d[hi]
-        let dl = 0.5 * (d[hi - 1] - d[hi]);
-        let b = e[hi - 1];
-        let den = dl + if dl >= 0.0 { 1.0 } else { -1.0 } * hyp(dl, b);
-        let mu = d[hi] - b * b / den;
-        // the implicit step on lo..=hi: chase the bulge down with Givens rotations
-        let mut x = d[lo] - mu;
-        let mut z = e[lo];
-        for k in lo..hi {
-            let r = hyp(x, z);
-            let (c, s) = if r > 0.0 { (x / r, -z / r) } else { (1.0, 0.0) };
-            if k > lo {
-                e[k - 1] = r;
+        // the shift: the eigenvalue of the leading 2 × 2 nearer d[l]
+        let rte = e2[l].sqrt();
+        let g = (d[l + 1] - d[l]) / (2.0 * rte);
+        let r = hyp(g, 1.0);
+        let sigma = d[l] - rte / (g + r.copysign(g));
+        // the QL sweep from the bottom of the block up, in squared quantities
+        let (mut c, mut s) = (1.0f64, 0.0f64);
+        let mut gamma = d[m] - sigma;
+        let mut p = gamma * gamma;
+        for i in (l..m).rev() {
+            let bb = e2[i];
+            let r = p + bb;
+            if i + 1 != m {
+                e2[i + 1] = s * r;
             }
-            let (ak, ak1, bk) = (d[k], d[k + 1], e[k]);
-            let (cc, ss, cs) = (c * c, s * s, c * s);
-            d[k] = cc * ak - 2.0 * cs * bk + ss * ak1;
-            d[k + 1] = ss * ak + 2.0 * cs * bk + cc * ak1;
-            e[k] = cs * (ak - ak1) + (cc - ss) * bk;
-            if k + 1 < hi {
-                x = e[k];
-                z = -s * e[k + 1];
-                e[k + 1] *= c;
-            }
+            let oldc = c;
+            c = p / r;
+            s = bb / r;
+            let oldgam = gamma;
+            let alpha = d[i];
+            gamma = c * (alpha - sigma) - s * oldgam;
+            d[i + 1] = oldgam + (alpha - gamma);
+            p = if c != 0.0 {
+                gamma * gamma / c
+            } else {
+                oldc * bb
+            };
         }
+        e2[l] = s * p;
+        d[l] = sigma + gamma;
     }
     true
+}
+
+/// The eigenvalues of the symmetric 2 × 2 [[a, b], [b, c]], the larger first (the smaller
+/// from the determinant when the sum dominates, to avoid cancellation).
+fn eig2(a: f64, b: f64, c: f64) -> (f64, f64) {
+    let sm = a + c;
+    let rt = hyp(a - c, 2.0 * b);
+    if sm > 0.0 {
+        let r1 = 0.5 * (sm + rt);
+        (r1, (a / r1) * c - (b / r1) * b)
+    } else if sm < 0.0 {
+        let r2 = 0.5 * (sm - rt);
+        ((a / r2) * c - (b / r2) * b, r2)
+    } else {
+        (0.5 * rt, -0.5 * rt)
+    }
 }
 
 /// √(x² + z²) without overflow or underflow (the plain formula when it is safe).

@@ -880,7 +880,7 @@ fn lower_bound_unchecked(
                 .sqrt();
             std::mem::swap(&mut b, &mut bn);
             std::mem::swap(&mut w, &mut wn);
-            if diff < 1e-11 {
+            if diff < 1e-8 {
                 break;
             }
         }
