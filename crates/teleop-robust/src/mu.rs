@@ -795,6 +795,32 @@ fn lower_bound_unchecked(
     s: &BlockStructure,
     opts: &MuOptions,
 ) -> (LowerBound, Option<f64>) {
+    // entries so large (or small) that squares overflow (underflow): work on 2^k M, which is
+    // exact, and scale back (Δ of M is 2^k times Δ of 2^k M)
+    let amax = (0..m.ncols())
+        .flat_map(|j| (0..m.nrows()).map(move |i| (i, j)))
+        .map(|(i, j)| m[(i, j)].re.abs().max(m[(i, j)].im.abs()))
+        .fold(0.0f64, f64::max);
+    if amax > 0.0 && !(1e-150..=1e150).contains(&amax) {
+        let c = 2f64.powi(-(amax.log2().round() as i32));
+        let ms = Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * c);
+        let (mut lb, sm) = lower_bound_scaled(ms.as_ref(), s, opts);
+        lb.value /= c;
+        if let Some(d) = lb.delta.as_mut() {
+            *d = scaled(d, C64::new(c, 0.0));
+            lb.residual = residual(m, d);
+        }
+        return (lb, sm.map(|v| v / c));
+    }
+    lower_bound_scaled(m, s, opts)
+}
+
+/// [`lower_bound_unchecked`] for a matrix of moderate entries.
+fn lower_bound_scaled(
+    m: MatRef<'_, C64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+) -> (LowerBound, Option<f64>) {
     let nreal = s
         .blocks()
         .iter()

@@ -5,7 +5,7 @@ use faer::Mat;
 use num_complex::Complex64 as C64;
 use proptest::prelude::*;
 use teleop_robust::mu::{lower_bound, upper_bound, verify_scalings};
-use teleop_robust::{mu, Block, BlockKind, BlockStructure, MuBounds, MuOptions};
+use teleop_robust::{mu, Block, BlockKind, BlockStructure, MuBounds, MuOptions, RobustError};
 
 fn cmat(re: &[Vec<f64>], im: &[Vec<f64>]) -> Mat<C64> {
     Mat::from_fn(re.len(), re[0].len(), |i, j| C64::new(re[i][j], im[i][j]))
@@ -512,4 +512,65 @@ fn fast_complex_bound_agrees_with_the_lmi() {
         }
     }
     eprintln!("largest relative difference fast vs LMI: {worst:.2e}");
+}
+
+/// Entries so large that Mᴴ M overflows: no upper-bound certificate can be formed, and `mu`
+/// says so with a typed error instead of panicking; the lower bound alone (a normalised power
+/// iteration) still gives a destabilising Δ.
+#[test]
+fn overflowing_matrix_is_a_typed_error_not_a_panic() {
+    let s = BlockStructure::parse("c1,c2x2").unwrap();
+    let m0 = rand_mat(3, 3, 77);
+    let big = Mat::from_fn(3, 3, |i, j| m0[(i, j)] * 1e200);
+    match mu(big.as_ref(), &s, &MuOptions::default()) {
+        Err(RobustError::Numerical(msg)) => assert!(msg.contains("certified"), "{msg}"),
+        other => panic!("expected a numerical error, got {other:?}"),
+    }
+    let lb = lower_bound(big.as_ref(), &s, &MuOptions::default()).unwrap();
+    let l0 = lower_bound(m0.as_ref(), &s, &MuOptions::default()).unwrap();
+    // μ(cM) = |c| μ(M): the same lower bound, scaled
+    assert!(
+        (lb.value / (1e200 * l0.value) - 1.0).abs() < 1e-9,
+        "{} vs 1e200 x {}",
+        lb.value,
+        l0.value
+    );
+    let delta = lb.delta.expect("a destabilising Delta");
+    let worst = delta.singular_values().unwrap()[0];
+    assert!(
+        (worst * lb.value - 1.0).abs() < 1e-9,
+        "sigma(Delta) {worst}"
+    );
+    assert!(lb.residual < 1e-8, "residual {}", lb.residual);
+}
+
+/// D = I is always among the upper bound's candidates, so the bound never exceeds σ̄(M) (up
+/// to the verification's rounding margin), even when Osborne's balancing alone
+/// (`optimise_upper = false`) is worse than no scaling — which happens on some of these
+/// random matrices (counted, so that the case is exercised).
+#[test]
+fn upper_bound_never_exceeds_the_largest_singular_value() {
+    let mut quick = MuOptions::default();
+    quick.optimise_upper = false;
+    let mut osborne_worse = 0;
+    for (k, spec) in ["c1,c1,c1", "c1,c1x2", "r1,c1,c1", "c2,c1"]
+        .iter()
+        .enumerate()
+    {
+        let s = BlockStructure::parse(spec).unwrap();
+        for seed in 0..40u64 {
+            let m = rand_mat(s.delta_cols(), s.delta_rows(), 5000 + 100 * k as u64 + seed);
+            let sm = sigma_max(&m);
+            for opts in [&quick, &MuOptions::default()] {
+                let r = mu(m.as_ref(), &s, opts).unwrap();
+                assert!(r.upper <= sm * (1.0 + 1e-11), "{spec}: {} > {sm}", r.upper);
+                check_invariants(&m, &s, &r);
+                if r.upper_bound.osborne > sm * (1.0 + 1e-9) {
+                    osborne_worse += 1;
+                }
+            }
+        }
+    }
+    eprintln!("Osborne's balancing worse than D = I in {osborne_worse} cases");
+    assert!(osborne_worse > 0);
 }
