@@ -399,7 +399,7 @@ impl HermEig {
                 *v = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
             }
             factor_shifted(&self.diag, &self.off, lam, tnorm, &mut self.lu);
-            for _ in 0..3 {
+            for _ in 0..2 {
                 solve_shifted(&self.lu, y);
                 for c in first_in_cluster..j {
                     let yc = &done[c * n..(c + 1) * n];

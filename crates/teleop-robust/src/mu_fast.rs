@@ -130,6 +130,13 @@ struct Work {
     eig: HermEig,
     /// Eigenvectors of AᴴA for the largest eigenvalues (as many as carry weight).
     vecs: Vec<Vec<C64>>,
+    /// The singular values, the smoothing weights, a left singular vector, and T_i⁻¹u_i,
+    /// T_i⁻¹v_i of a scalar block.
+    sv: Vec<f64>,
+    wts: Vec<(usize, f64)>,
+    u: Vec<C64>,
+    av: Vec<C64>,
+    bv: Vec<C64>,
 }
 
 impl Work {
@@ -143,6 +150,11 @@ impl Work {
             x: Mat::zeros(nw, nw),
             eig: HermEig::new(nw),
             vecs: vec![Vec::with_capacity(nw); nw],
+            sv: Vec::with_capacity(nw),
+            wts: Vec::with_capacity(nw),
+            u: vec![C64::new(0.0, 0.0); nz],
+            av: Vec::with_capacity(nw),
+            bv: Vec::with_capacity(nw),
         }
     }
 }
@@ -160,6 +172,11 @@ impl Problem<'_> {
             x,
             eig,
             vecs,
+            sv,
+            wts,
+            u,
+            av,
+            bv,
         } = &mut *work;
         // the block factors T_i and their inverses
         for i in 0..s.len() {
@@ -225,7 +242,8 @@ impl Problem<'_> {
         if !eig.eigenvalues(x.as_ref()) {
             return None;
         }
-        let sv: Vec<f64> = eig.values.iter().map(|l| l.max(0.0).sqrt()).collect();
+        sv.clear();
+        sv.extend(eig.values.iter().map(|l| l.max(0.0).sqrt()));
         let sig = sv[0];
         if !(sig.is_finite() && sig > 0.0) {
             return None;
@@ -234,7 +252,8 @@ impl Problem<'_> {
         // ln σ̄ ≤ f ≤ ln σ̄ + τ ln n) or ln σ̄ (τ = 0); its gradient is the weighted mean of the
         // gradients of ln σ_k with weights σ_k^{1/τ}/Σ
         let lmax = sig.ln();
-        let mut wts: Vec<(usize, f64)> = vec![(0, 1.0)];
+        wts.clear();
+        wts.push((0, 1.0));
         let mut f = lmax;
         if tau > 0.0 {
             wts.clear();
@@ -254,11 +273,11 @@ impl Problem<'_> {
         // the weights are on a prefix of the decreasing σ_k: eigenvectors for those only
         eig.top_vectors(wts.len(), vecs);
         let mut g = vec![0.0; self.lay.len];
-        for &(kk, wk) in &wts {
+        for &(kk, wk) in wts.iter() {
             let v = &vecs[kk];
-            let u: Vec<C64> = (0..nz)
-                .map(|i| (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[kk])
-                .collect();
+            for (i, ui) in u.iter_mut().enumerate() {
+                *ui = (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[kk];
+            }
             for (i, b) in s.blocks().iter().enumerate() {
                 let (zo, wo) = (s.z_offset(i), s.w_offset(i));
                 let o = self.lay.start[i];
@@ -269,12 +288,14 @@ impl Problem<'_> {
                 } else {
                     let r = b.rows;
                     // a = T⁻¹ u_i, b = T⁻¹ v_i
-                    let av: Vec<C64> = (0..r)
-                        .map(|p| (p..r).map(|q| ti[i][(p, q)] * u[zo + q]).sum())
-                        .collect();
-                    let bv: Vec<C64> = (0..r)
-                        .map(|p| (p..r).map(|q| ti[i][(p, q)] * v[wo + q]).sum())
-                        .collect();
+                    av.clear();
+                    av.extend(
+                        (0..r).map(|p| (p..r).map(|q| ti[i][(p, q)] * u[zo + q]).sum::<C64>()),
+                    );
+                    bv.clear();
+                    bv.extend(
+                        (0..r).map(|p| (p..r).map(|q| ti[i][(p, q)] * v[wo + q]).sum::<C64>()),
+                    );
                     let c =
                         |p: usize, q: usize| u[zo + p].conj() * av[q] - v[wo + p].conj() * bv[q];
                     let mut k = o + r;
