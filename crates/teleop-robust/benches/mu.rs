@@ -50,14 +50,7 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     // the speed line: 1000 frequencies of a 10 x 10 system, 4 complex blocks
-    let sys = system(20, 10, 42);
-    let sc = BlockStructure::parse("c2,c3x3,c1,c4").unwrap();
-    let grid: Vec<f64> = (0..1000)
-        .map(|k| 10f64.powf(-2.0 + 4.0 * k as f64 / 999.0))
-        .collect();
-    let mut fo = MuFreqOptions::default();
-    fo.refine_steps = 0;
-    fo.pole_frequencies = false;
+    let (sys, sc, grid, fo) = sweep_case();
     let mut g = c.benchmark_group("mu_sweep_10x10_4_complex_blocks");
     g.sample_size(10);
     let samples: Vec<Mat<C64>> = (0..16)
@@ -86,6 +79,19 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(mu_sweep(&sys, &sc, &grid, &fo).unwrap().peak.upper))
     });
     g.finish();
+}
+
+/// The speed line's case: the 20-state 10 × 10 system, the structure `c2,c3x3,c1,c4`, 1000
+/// log-spaced frequencies from 0.01 to 100 rad/s, no refinement or pole frequencies.
+fn sweep_case() -> (Ss, BlockStructure, Vec<f64>, MuFreqOptions) {
+    let grid: Vec<f64> = (0..1000)
+        .map(|k| 10f64.powf(-2.0 + 4.0 * k as f64 / 999.0))
+        .collect();
+    let mut fo = MuFreqOptions::default();
+    fo.refine_steps = 0;
+    fo.pole_frequencies = false;
+    let sc = BlockStructure::parse("c2,c3x3,c1,c4").unwrap();
+    (system(20, 10, 42), sc, grid, fo)
 }
 
 /// A stable random system: modal A with poles spread over 0.05..50 rad/s, random B, C, D.
@@ -120,14 +126,7 @@ fn system(n: usize, io: usize, seed: u64) -> Ss {
 /// and lower bounds over the grid (for A/B comparisons of speed and accuracy between commits:
 /// run it with `RAYON_NUM_THREADS=1` and compare CPU times and sums).
 fn sweep_once(runs: usize) {
-    let sys = system(20, 10, 42);
-    let sc = BlockStructure::parse("c2,c3x3,c1,c4").unwrap();
-    let grid: Vec<f64> = (0..1000)
-        .map(|k| 10f64.powf(-2.0 + 4.0 * k as f64 / 999.0))
-        .collect();
-    let mut fo = MuFreqOptions::default();
-    fo.refine_steps = 0;
-    fo.pole_frequencies = false;
+    let (sys, sc, grid, fo) = sweep_case();
     for _ in 0..runs {
         let t0 = cpu_seconds();
         let w0 = std::time::Instant::now();

@@ -313,15 +313,19 @@ pub(crate) fn mu_from(
     })
 }
 
-/// D_i = I for every block: the certificate of μ ≤ σ̄(M).
-fn identity_scalings(s: &BlockStructure) -> Vec<Mat<C64>> {
-    s.blocks()
+/// The certificate of μ ≤ σ̄(M): D_i = I for every block (no G), with its verified bound and
+/// relative eigenvalue, or `None` if it does not verify (Mᴴ M overflows).
+fn identity_certificate(m: MatRef<'_, C64>, s: &BlockStructure) -> Option<(Scalings, f64, f64)> {
+    let d = s
+        .blocks()
         .iter()
         .map(|b| {
             let r = if b.is_scalar() { b.rows } else { 1 };
             Mat::from_fn(r, r, |a, c| C64::new(if a == c { 1.0 } else { 0.0 }, 0.0))
         })
-        .collect()
+        .collect();
+    let eye = Scalings { d, g: empty_g(s) };
+    verify_scalings(m, s, &eye).map(|(b, e)| (eye, b, e))
 }
 
 /// The upper bound. `sigma_m`: σ̄(M) if the caller has it (else it is computed when needed):
@@ -339,11 +343,7 @@ fn upper_bound_unchecked(
     // D = I is always a candidate: keep the bound at or below the certified σ̄(M)
     let sm = sigma_m.unwrap_or_else(|| sigma_max(m));
     if !(ub.value <= sm) {
-        let eye = Scalings {
-            d: identity_scalings(s),
-            g: empty_g(s),
-        };
-        if let Some((b, e)) = verify_scalings(m, s, &eye) {
+        if let Some((eye, b, e)) = identity_certificate(m, s) {
             if b < ub.value {
                 return Ok(UpperBound {
                     value: b,
@@ -371,18 +371,13 @@ fn verified_start(
     if let Some((b, e)) = verify_scalings(m, s, &osb) {
         return Ok((osb, b, e));
     }
-    let eye = Scalings {
-        d: identity_scalings(s),
-        g: empty_g(s),
-    };
-    match verify_scalings(m, s, &eye) {
-        Some((b, e)) => Ok((eye, b, e)),
-        None => Err(RobustError::Numerical(
+    identity_certificate(m, s).ok_or_else(|| {
+        RobustError::Numerical(
             "no upper bound of mu could be certified: neither Osborne's scalings nor D = I \
              passed the eigenvalue check (M^H M overflows or the eigenvalue solver failed)"
                 .into(),
-        )),
-    }
+        )
+    })
 }
 
 fn upper_bound_search(

@@ -26,8 +26,7 @@
 
 use crate::blocks::BlockStructure;
 use crate::herm::HermEig;
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatRef, Par};
+use faer::{Mat, MatRef};
 use num_complex::Complex64 as C64;
 use std::cell::RefCell;
 
@@ -231,14 +230,18 @@ impl Problem<'_> {
         }
         // the singular triplets from the Hermitian eigenproblem of AᴴA (cheaper than an SVD;
         // only the leading triplets, computed accurately this way, carry weight below)
-        matmul(
-            x.as_mut(),
-            Accum::Replace,
-            a.adjoint(),
-            a.as_ref(),
-            C64::new(1.0, 0.0),
-            Par::Seq,
-        );
+        // (its lower triangle only: all that the eigensolver reads)
+        for j in 0..nw {
+            let aj = a.col(j);
+            for i in j..nw {
+                let ai = a.col(i);
+                let mut acc = C64::new(0.0, 0.0);
+                for r in 0..nz {
+                    acc += ai[r].conj() * aj[r];
+                }
+                x[(i, j)] = acc;
+            }
+        }
         if !eig.eigenvalues(x.as_ref()) {
             return None;
         }
