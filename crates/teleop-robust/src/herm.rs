@@ -346,8 +346,7 @@ impl HermEig {
         }
         // phases: δ₀ = 1, δ_{k+1} = δ_k γ_k/|γ_k| makes (Dᴴ T D)_{k+1,k} = |γ_k|
         self.phase[0] = C64::new(1.0, 0.0);
-        for k in 0..n.saturating_sub(1) {
-            let g = sub[k];
+        for (k, &g) in sub.iter().enumerate().take(n.saturating_sub(1)) {
             let r = g.norm_sqr().sqrt();
             self.off[k] = r;
             self.phase[k + 1] = if r > 0.0 {

@@ -342,7 +342,8 @@ fn upper_bound_unchecked(
     let ub = upper_bound_search(m, s, opts, lower_hint, start)?;
     // D = I is always a candidate: keep the bound at or below the certified σ̄(M)
     let sm = sigma_m.unwrap_or_else(|| sigma_max(m));
-    if !(ub.value <= sm) {
+    // (also when σ̄(M) is NaN: an SVD that failed)
+    if ub.value > sm || sm.is_nan() {
         if let Some((eye, b, e)) = identity_certificate(m, s) {
             if b < ub.value {
                 return Ok(UpperBound {
