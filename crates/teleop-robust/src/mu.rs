@@ -839,6 +839,10 @@ fn lower_bound_scaled(
     // (|λ| estimate, Q, the iteration's a, the estimate λ = aᴴMQa) per start
     let mut qs: Vec<(f64, Mat<C64>, Vec<C64>, C64)> = Vec::with_capacity(opts.lower_starts.max(1));
     let mut qa = vec![C64::new(0.0, 0.0); nw];
+    // the step at which the iteration stops: complex structures refine the eigenvalue of MQ
+    // afterwards (a step of 1e-8 loses nothing), real ones need the eigenvalue real to 1e-9
+    // relative, which only a tighter fixed point gives
+    let stop = if nreal > 0 { 1e-11 } else { 1e-8 };
     let mut mqa = vec![C64::new(0.0, 0.0); nz];
     for start in 0..opts.lower_starts.max(1) {
         let mut b: Vec<C64> = match (&v0, start) {
@@ -902,7 +906,7 @@ fn lower_bound_scaled(
                 .sqrt();
             std::mem::swap(&mut b, &mut bn);
             std::mem::swap(&mut w, &mut wn);
-            if diff < 1e-8 {
+            if diff < stop {
                 break;
             }
         }

@@ -574,3 +574,25 @@ fn upper_bound_never_exceeds_the_largest_singular_value() {
     eprintln!("Osborne's balancing worse than D = I in {osborne_worse} cases");
     assert!(osborne_worse > 0);
 }
+
+/// A mixed structure on the CLI's example matrix (`examples/mu_matrix.json`): the power
+/// iteration must converge tightly enough that MQ's eigenvalue is real, or no Δ is found
+/// (a regression: a looser stopping step gave lower = 0 here).
+#[test]
+fn mixed_structure_lower_bound_finds_a_real_delta() {
+    let re = [
+        [-0.803, 0.243, -1.656],
+        [0.656, 1.143, -0.453],
+        [0.43, 0.251, -0.394],
+    ];
+    let im = [
+        [-0.862, -2.033, 1.41],
+        [-0.048, 2.522, 0.826],
+        [0.278, -0.657, 1.392],
+    ];
+    let m = Mat::from_fn(3, 3, |i, j| C64::new(re[i][j], im[i][j]));
+    let s = BlockStructure::parse("r1,c1,c1").unwrap();
+    let r = mu(m.as_ref(), &s, &MuOptions::default()).unwrap();
+    assert!(r.lower > 0.0, "no destabilising Delta: {r:?}");
+    check_invariants(&m, &s, &r);
+}
