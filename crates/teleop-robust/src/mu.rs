@@ -782,10 +782,13 @@ fn residual(m: MatRef<'_, C64>, delta: &Mat<C64>) -> f64 {
 ///
 /// Each start's power iteration ends with a structured Q whose eigenvalue of MQ is estimated
 /// by the Rayleigh quotient λ ≈ aᴴMQa at the iteration's vector a (‖a‖ = 1; at a fixed point
-/// of the iteration MQa = λa exactly); the eigenvalue problem of MQ, which gives the exact
-/// destabilising Δ, is solved only for the starts in decreasing order of |λ| until one
-/// yields a Δ (a start whose estimate is within 1e-6 of the best is solved too, in case the
-/// estimates are inexact).
+/// of the iteration MQa = λa exactly). The starts are taken in decreasing order of |λ|; for
+/// a complex structure λ is refined to an eigenvalue of MQ to rounding by Rayleigh-quotient
+/// iteration (the eigenvalue problem of MQ only if that fails), and the starts after the
+/// first that yields a Δ are skipped unless their estimate is within 1e-6 of the best; with
+/// real blocks every start's MQ has its eigenvalue problem solved (its real eigenvalues give
+/// the Δ). Δ = Q/λ is exact for the λ used: det(I − MΔ) = 0 to rounding, reported as the
+/// residual σ_min(I − MΔ).
 fn lower_bound_unchecked(
     m: MatRef<'_, C64>,
     s: &BlockStructure,
@@ -920,7 +923,9 @@ fn lower_bound_scaled(
     qs.sort_by(|x, y| y.0.total_cmp(&x.0));
     let top_est = qs.first().map_or(0.0, |x| x.0);
     for (k, (est, qm, a, lam)) in qs.iter().enumerate() {
-        if k > 0 && best.delta.is_some() && *est < top_est * (1.0 - 1e-6) {
+        // (with real blocks every start is tried, as the estimate may be of a complex λ
+        // while only MQ's real eigenvalues give a Δ)
+        if k > 0 && best.delta.is_some() && !s.has_real() && *est < top_est * (1.0 - 1e-6) {
             break;
         }
         // complex structures: the eigenvalue the iteration converged to, refined to rounding
