@@ -25,11 +25,8 @@
 //! ([`crate::mu::verify_scalings`]).
 
 use crate::blocks::BlockStructure;
-use faer::diag::Diag;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatRef, Par};
+use crate::herm::HermEig;
+use faer::{Mat, MatRef};
 use num_complex::Complex64 as C64;
 use std::cell::RefCell;
 
@@ -129,9 +126,16 @@ struct Work {
     a: Mat<C64>,
     tm: Mat<C64>,
     x: Mat<C64>,
-    u: Mat<C64>,
-    ev: Diag<C64>,
-    buf: MemBuffer,
+    eig: HermEig,
+    /// Eigenvectors of AᴴA for the largest eigenvalues (as many as carry weight).
+    vecs: Vec<Vec<C64>>,
+    /// The singular values, the smoothing weights, a left singular vector, and T_i⁻¹u_i,
+    /// T_i⁻¹v_i of a scalar block.
+    sv: Vec<f64>,
+    wts: Vec<(usize, f64)>,
+    u: Vec<C64>,
+    av: Vec<C64>,
+    bv: Vec<C64>,
 }
 
 impl Work {
@@ -143,14 +147,13 @@ impl Work {
             a: Mat::zeros(nz, nw),
             tm: Mat::zeros(nz, nw),
             x: Mat::zeros(nw, nw),
-            u: Mat::zeros(nw, nw),
-            ev: Diag::zeros(nw),
-            buf: MemBuffer::new(self_adjoint_evd_scratch::<C64>(
-                nw,
-                ComputeEigenvectors::Yes,
-                Par::Seq,
-                Default::default(),
-            )),
+            eig: HermEig::new(nw),
+            vecs: vec![Vec::with_capacity(nw); nw],
+            sv: Vec::with_capacity(nw),
+            wts: Vec::with_capacity(nw),
+            u: vec![C64::new(0.0, 0.0); nz],
+            av: Vec::with_capacity(nw),
+            bv: Vec::with_capacity(nw),
         }
     }
 }
@@ -166,9 +169,13 @@ impl Problem<'_> {
             a,
             tm,
             x,
-            u: evec,
-            ev,
-            buf,
+            eig,
+            vecs,
+            sv,
+            wts,
+            u,
+            av,
+            bv,
         } = &mut *work;
         // the block factors T_i and their inverses
         for i in 0..s.len() {
@@ -223,45 +230,33 @@ impl Problem<'_> {
         }
         // the singular triplets from the Hermitian eigenproblem of AᴴA (cheaper than an SVD;
         // only the leading triplets, computed accurately this way, carry weight below)
-        matmul(
-            x.as_mut(),
-            Accum::Replace,
-            a.adjoint(),
-            a.as_ref(),
-            C64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        self_adjoint_evd(
-            x.as_ref(),
-            ev.as_mut(),
-            Some(evec.as_mut()),
-            Par::Seq,
-            MemStack::new(buf),
-            Default::default(),
-        )
-        .ok()?;
-        let ev = ev.column_vector();
-        let nev = ev.nrows();
-        let sv: Vec<f64> = (0..nev)
-            .map(|k| ev[nev - 1 - k].re.max(0.0).sqrt())
-            .collect();
+        // (its lower triangle only: all that the eigensolver reads)
+        for j in 0..nw {
+            let aj = a.col(j);
+            for i in j..nw {
+                let ai = a.col(i);
+                let mut acc = C64::new(0.0, 0.0);
+                for r in 0..nz {
+                    acc += ai[r].conj() * aj[r];
+                }
+                x[(i, j)] = acc;
+            }
+        }
+        if !eig.eigenvalues(x.as_ref()) {
+            return None;
+        }
+        sv.clear();
+        sv.extend(eig.values.iter().map(|l| l.max(0.0).sqrt()));
         let sig = sv[0];
         if !(sig.is_finite() && sig > 0.0) {
             return None;
         }
-        let triplet = |k: usize| -> (Vec<C64>, Vec<C64>) {
-            let vk = evec.col(nev - 1 - k);
-            let v: Vec<C64> = (0..nw).map(|j| vk[j]).collect();
-            let u: Vec<C64> = (0..nz)
-                .map(|i| (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[k])
-                .collect();
-            (u, v)
-        };
         // f = τ ln Σ σ_k^{1/τ} (τ > 0, a log-sum-exp smoothing of ln σ̄ with
         // ln σ̄ ≤ f ≤ ln σ̄ + τ ln n) or ln σ̄ (τ = 0); its gradient is the weighted mean of the
         // gradients of ln σ_k with weights σ_k^{1/τ}/Σ
         let lmax = sig.ln();
-        let mut wts: Vec<(usize, f64)> = vec![(0, 1.0)];
+        wts.clear();
+        wts.push((0, 1.0));
         let mut f = lmax;
         if tau > 0.0 {
             wts.clear();
@@ -278,9 +273,14 @@ impl Problem<'_> {
             wts.iter_mut().for_each(|w| w.1 /= tot);
             f = lmax + tau * tot.ln();
         }
+        // the weights are on a prefix of the decreasing σ_k: eigenvectors for those only
+        eig.top_vectors(wts.len(), vecs);
         let mut g = vec![0.0; self.lay.len];
-        for &(kk, wk) in &wts {
-            let (u, v) = triplet(kk);
+        for &(kk, wk) in wts.iter() {
+            let v = &vecs[kk];
+            for (i, ui) in u.iter_mut().enumerate() {
+                *ui = (0..nw).map(|j| a[(i, j)] * v[j]).sum::<C64>() / sv[kk];
+            }
             for (i, b) in s.blocks().iter().enumerate() {
                 let (zo, wo) = (s.z_offset(i), s.w_offset(i));
                 let o = self.lay.start[i];
@@ -291,12 +291,14 @@ impl Problem<'_> {
                 } else {
                     let r = b.rows;
                     // a = T⁻¹ u_i, b = T⁻¹ v_i
-                    let av: Vec<C64> = (0..r)
-                        .map(|p| (p..r).map(|q| ti[i][(p, q)] * u[zo + q]).sum())
-                        .collect();
-                    let bv: Vec<C64> = (0..r)
-                        .map(|p| (p..r).map(|q| ti[i][(p, q)] * v[wo + q]).sum())
-                        .collect();
+                    av.clear();
+                    av.extend(
+                        (0..r).map(|p| (p..r).map(|q| ti[i][(p, q)] * u[zo + q]).sum::<C64>()),
+                    );
+                    bv.clear();
+                    bv.extend(
+                        (0..r).map(|p| (p..r).map(|q| ti[i][(p, q)] * v[wo + q]).sum::<C64>()),
+                    );
                     let c =
                         |p: usize, q: usize| u[zo + p].conj() * av[q] - v[wo + p].conj() * bv[q];
                     let mut k = o + r;
@@ -368,16 +370,30 @@ fn scalings_of(lay: &Layout, th: &[f64], n: usize) -> Vec<Mat<C64>> {
         .collect()
 }
 
-/// Minimise σ̄(T_z M T_w⁻¹) from the scalings `d0` (or `warm`, when better) by BFGS on the
-/// smoothed objective with τ = 3e-3 then 1e-4 (continuation: each stage starts from the last;
-/// τ = 1e-4 costs at most τ ln n ≈ 2e-4 relative in the bound), then on ln σ̄ itself; from a
-/// warm start the first stage is skipped and the other two end at a gain of 1e-6 (not 1e-7)
-/// over three iterations (on the 1000-frequency benchmark sweep this takes a quarter of the
-/// σ̄ evaluations off and moves the sum of the upper bounds by 6e-6 relative). Returns the LMI
-/// scalings D_i = T_iᴴT_i of the best point by σ̄ and that σ̄ (not yet verified).
+/// The result of [`fast_complex_upper`].
+pub(crate) struct FastUpper {
+    /// The LMI scalings D_i = T_iᴴT_i of the best point by σ̄.
+    pub d: Vec<Mat<C64>>,
+    /// σ̄ at the start `d0` (the caller's value when given, else evaluated).
+    pub sigma0: f64,
+    /// Whether the result differs from `d0` (a better warm start or a BFGS step).
+    pub improved: bool,
+}
+
+/// Minimise σ̄(T_z M T_w⁻¹) from the scalings `d0` (or a warm start, when better) by BFGS on
+/// the smoothed objective with τ = 3e-3 then 1e-4 (continuation: each stage starts from the
+/// last; τ = 1e-4 costs at most τ ln n ≈ 2e-4 relative in the bound), then on ln σ̄ itself;
+/// from a warm start (a neighbouring frequency's optimum, already close) only the τ = 1e-4
+/// stage runs, ending at a gain of 1e-6 over three iterations: on the 1000-frequency benchmark
+/// sweep the nonsmooth τ = 0 stage cost a third of the σ̄ evaluations and its removal moves the
+/// sum of the upper bounds by 4e-6 relative (the peak went down by 1e-7 relative: the smoothed
+/// minimiser is as good a point). Whatever the stage, the σ̄ reported is evaluated exactly.
+/// Returns the scalings of the best point by σ̄, σ̄ at `d0` and whether the best point differs
+/// from `d0` (not yet verified).
 /// `stop_at`: stop as soon as σ̄ ≤ stop_at (e.g. the lower bound: nothing to gain).
 /// `sigma0`: σ̄ at `d0` (or an upper bound on it, such as the caller's verified value), so that
-/// it is not evaluated again. `None` if the start is not positive definite.
+/// it is not evaluated again; `None`: evaluated here. `None` if the start is not positive
+/// definite or σ̄ cannot be evaluated there.
 pub(crate) fn fast_complex_upper(
     m: MatRef<'_, C64>,
     s: &BlockStructure,
@@ -385,12 +401,16 @@ pub(crate) fn fast_complex_upper(
     warm: Option<&[Mat<C64>]>,
     max_iter: usize,
     stop_at: f64,
-    sigma0: f64,
-) -> Option<(Vec<Mat<C64>>, f64)> {
+    sigma0: Option<f64>,
+) -> Option<FastUpper> {
     let lay = Layout::new(s);
     let mut th = theta_of(&lay, d0)?;
     let work = RefCell::new(Work::new(&lay, s.delta_cols(), s.delta_rows()));
     let pb = Problem { m, s, lay, work };
+    let sigma0 = match sigma0 {
+        Some(v) => v,
+        None => pb.eval(&th, 0.0)?.sigma,
+    };
     let mut best_sigma = sigma0;
     // the warm start (e.g. a neighbouring frequency's scalings) when it is better
     let mut warmed = false;
@@ -413,7 +433,7 @@ pub(crate) fn fast_complex_upper(
         st(1e-4, 1e-7, 0.05),
         st(0.0, 1e-7, 0.01),
     ];
-    let hot = [st(1e-4, 1e-6, 0.02), st(0.0, 1e-6, 0.01)];
+    let hot = [st(1e-4, 1e-6, 0.02)];
     for stage in if warmed { &hot[..] } else { &cold[..] } {
         if best_sigma <= stop_at {
             break;
@@ -426,7 +446,11 @@ pub(crate) fn fast_complex_upper(
         }
     }
     let d = scalings_of(&pb.lay, &best_th, s.len());
-    Some((d, best_sigma))
+    Some(FastUpper {
+        d,
+        sigma0,
+        improved: best_sigma < sigma0,
+    })
 }
 
 /// One stage of the continuation: the smoothing τ, the relative gain over three iterations
