@@ -112,3 +112,66 @@ fn bad_signal_names_list_the_available_ones() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The tracking error x_o − x_n of seed 000 as a difference output: its worst-case gain from
+/// the operator's desired position brackets dense sampling of the box, each sample the
+/// scenario rebuilt and the difference of its two responses taken.
+#[test]
+fn a_difference_output_brackets_the_sampled_tracking_error() {
+    let s = example("human_pfpf_uncertain.toml");
+    let unc = vec![
+        UncertainReal::percent("k_n", 1.0, 30.0).unwrap(),
+        UncertainReal::percent("b_n", 0.275, 30.0).unwrap(),
+    ];
+    let r = scenario_wcgain(&s, &unc, "x_o_star", "x_o-x_n", &opts()).unwrap();
+    let g = &r.gain;
+    assert!(g.lower <= g.upper, "{} > {}", g.lower, g.upper);
+    let v = g.verification.as_ref().unwrap();
+    assert!(v.error.is_none() && v.relative_error < 1e-6, "{v:?}");
+    let names: Vec<String> = unc.iter().map(|p| p.name.clone()).collect();
+    let error_gain = |vals: &[f64]| -> f64 {
+        let p = perturbed(&s, &names, vals).unwrap();
+        let cl = scenario_closed_loop(&p).unwrap().unwrap();
+        let i = cl
+            .input_names()
+            .iter()
+            .position(|x| x == "x_o_star")
+            .unwrap();
+        let o = |n: &str| cl.output_names().iter().position(|x| x == n).unwrap();
+        let h = cl.eval(Complex64::new(0.0, g.frequency)).unwrap();
+        (h[(o("x_o"), i)] - h[(o("x_n"), i)]).norm()
+    };
+    let mut best = 0.0f64;
+    let k = 16;
+    for i in 0..=k {
+        for j in 0..=k {
+            let d = [
+                -1.0 + 2.0 * i as f64 / k as f64,
+                -1.0 + 2.0 * j as f64 / k as f64,
+            ];
+            best = best.max(error_gain(&[unc[0].value(d[0]), unc[1].value(d[1])]));
+        }
+    }
+    assert!(
+        best <= g.upper * (1.0 + 1e-9),
+        "sampled {best} > upper {}",
+        g.upper
+    );
+    assert!(
+        g.lower >= best * (1.0 - 1e-3),
+        "lower {} << sampled {best}",
+        g.lower
+    );
+    assert!(g.upper <= g.lower * 1.05, "gap {} .. {}", g.lower, g.upper);
+    // not the gain of either output alone
+    let nominal_error = error_gain(&[1.0, 0.275]);
+    assert!((g.nominal - nominal_error).abs() <= 1e-9 * nominal_error.max(1.0));
+    match scenario_wcgain(&s, &unc, "x_o_star", "x_o-x_o", &opts()) {
+        Err(ModelError::Invalid(m)) => assert!(m.contains("itself"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    match scenario_wcgain(&s, &unc, "x_o_star", "x_o-nope", &opts()) {
+        Err(ModelError::Invalid(m)) => assert!(m.contains("\"nope\""), "{m}"),
+        other => panic!("{other:?}"),
+    }
+}

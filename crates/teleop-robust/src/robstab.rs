@@ -72,6 +72,18 @@ pub struct RobStabOptions {
     pub vertex_limit: usize,
     /// Options of the characteristic-root computations (nominal and verification).
     pub spectrum: SpectrumOptions,
+    /// Certify the upper bound of μ on every frequency interval (delay-free loops; module
+    /// docs) instead of evaluating it on the grid only.
+    pub certify: bool,
+    /// Relative margin ρ of the interval certificates: each interval is certified at a level
+    /// β ≥ (1 + ρ)·(the bound at its centre) (the price ρ in k_lower buys wider intervals).
+    pub cover_margin: f64,
+    /// Rounds of interval halving after which the failing intervals raise the level by the
+    /// factor 1 + ρ instead of being halved again.
+    pub cover_budget: usize,
+    /// Initial intervals of the branch and bound between the grid's lowest and highest
+    /// frequency (log-spaced; [0, ω_min] and the tail [ω_max, ∞] come on top).
+    pub cover_pieces: usize,
 }
 
 impl Default for RobStabOptions {
@@ -87,8 +99,12 @@ impl Default for RobStabOptions {
                 ..MuOptions::default()
             },
             refine_steps: 14,
-            vertex_limit: 7,
+            vertex_limit: 10,
             spectrum: SpectrumOptions::default(),
+            certify: true,
+            cover_margin: 0.01,
+            cover_budget: 40,
+            cover_pieces: 12,
         }
     }
 }
@@ -149,8 +165,12 @@ pub struct RobStab {
     pub nominal_rightmost: [f64; 2],
     /// The substitution check of δ*.
     pub verification: Option<Verification>,
-    /// The upper bound at every evaluated frequency, sorted.
+    /// The upper bound at every evaluated frequency, sorted (with certification: the centres
+    /// of the certified intervals and the bound their scalings give there).
     pub points: Vec<MuUpperPoint>,
+    /// Whether k_lower is certified for every ω ∈ [0, ∞] (interval certificates, module docs)
+    /// rather than over the evaluated frequencies only.
+    pub certified: bool,
 }
 
 impl RobStab {
@@ -279,6 +299,75 @@ pub fn robstab_with(
             best = Some(refined);
         }
     }
+    if std::env::var("GAPDBG").is_ok() {
+        eprintln!(
+            "k_upper search done: {:?} at {:?}",
+            best.as_ref().map(|b| b.0),
+            std::time::SystemTime::now()
+        );
+    }
+    let (mut points, peak, certified) = if opts.certify && sys.ndelays() == 0 {
+        let (points, peak) = certified_upper(sys, n, &opts.grid, best.as_ref().map(|b| b.0), opts)?;
+        (points, peak, true)
+    } else {
+        let points = grid_upper(sys, n, &grid, wmax, &best, &mut ev, opts)?;
+        let peak = points
+            .iter()
+            .copied()
+            .max_by(|a, b| a.upper.total_cmp(&b.upper))
+            .expect("non-empty grid");
+        (points, peak, false)
+    };
+    points.sort_by(|a, b| a.w.total_cmp(&b.w));
+    let k_lower = if peak.upper > 0.0 {
+        1.0 / peak.upper
+    } else {
+        f64::INFINITY
+    };
+
+    let mut out = RobStab {
+        names: params.iter().map(|p| p.name.clone()).collect(),
+        k_lower,
+        k_upper: f64::INFINITY,
+        mu_upper_peak: peak.upper,
+        peak_frequency: peak.w,
+        critical_frequency: None,
+        delta: Vec::new(),
+        values: Vec::new(),
+        residual: f64::NAN,
+        nominal_rightmost: [right.re, right.im],
+        verification: None,
+        points,
+        certified,
+    };
+    if let Some((k, w, delta)) = best {
+        let m = ev.m(w)?;
+        out.residual = singular_residual(&m, &delta);
+        out.k_upper = k;
+        out.critical_frequency = Some(w);
+        out.values = params
+            .iter()
+            .zip(&delta)
+            .map(|(p, &d)| p.value(d))
+            .collect();
+        out.delta = delta;
+        out.verification = Some(verify(sys, params, &out, opts, rebuild)?);
+    }
+    Ok(out)
+}
+
+/// The μ upper bound of the regularised structure on the grid (plus ω_c, ∞ proxies and
+/// golden-section refinement of the local maxima): the method for loops with delays.
+fn grid_upper(
+    sys: &DelaySs,
+    n: usize,
+    grid: &[f64],
+    wmax: f64,
+    best: &Option<(f64, f64, Vec<f64>)>,
+    ev: &mut Eval,
+    opts: &RobStabOptions,
+) -> Result<Vec<MuUpperPoint>> {
+    let real_s = BlockStructure::new(vec![Block::real(1); n])?;
     // μ upper bound on the regularised structure over the grid (plus ω_c and ∞ proxies)
     let eps = opts.regularisation;
     let aug_s = if eps > 0.0 {
@@ -288,8 +377,8 @@ pub fn robstab_with(
     } else {
         real_s.clone()
     };
-    let mut ugrid = grid.clone();
-    if let Some((_, w, _)) = &best {
+    let mut ugrid = grid.to_vec();
+    if let Some((_, w, _)) = best {
         ugrid.push(*w);
     }
     for f in [1e3, 1e5] {
@@ -309,7 +398,7 @@ pub fn robstab_with(
     let mut uvals = cheap.clone();
     // the sup is at least the bound at ω_c, which is at least 1/k_upper (μ ≥ 1/‖δ*‖∞ there)
     let mut best_full = 0.0f64;
-    if let Some((k, w, _)) = &best {
+    if let Some((k, w, _)) = best {
         if let Some(i) = ugrid.iter().position(|x| x == w) {
             uvals[i] = upper_of(&ev.m(*w)?, eps, &aug_s, &opts.mu)?.min(cheap[i]);
             best_full = uvals[i].max(1.0 / k);
@@ -373,7 +462,7 @@ pub fn robstab_with(
                 continue;
             }
             golden(
-                &mut ev,
+                ev,
                 lo,
                 hi,
                 opts.refine_steps,
@@ -384,46 +473,7 @@ pub fn robstab_with(
             )?;
         }
     }
-    points.sort_by(|a, b| a.w.total_cmp(&b.w));
-    let peak = points
-        .iter()
-        .copied()
-        .max_by(|a, b| a.upper.total_cmp(&b.upper))
-        .expect("non-empty grid");
-    let k_lower = if peak.upper > 0.0 {
-        1.0 / peak.upper
-    } else {
-        f64::INFINITY
-    };
-
-    let mut out = RobStab {
-        names: params.iter().map(|p| p.name.clone()).collect(),
-        k_lower,
-        k_upper: f64::INFINITY,
-        mu_upper_peak: peak.upper,
-        peak_frequency: peak.w,
-        critical_frequency: None,
-        delta: Vec::new(),
-        values: Vec::new(),
-        residual: f64::NAN,
-        nominal_rightmost: [right.re, right.im],
-        verification: None,
-        points,
-    };
-    if let Some((k, w, delta)) = best {
-        let m = ev.m(w)?;
-        out.residual = singular_residual(&m, &delta);
-        out.k_upper = k;
-        out.critical_frequency = Some(w);
-        out.values = params
-            .iter()
-            .zip(&delta)
-            .map(|(p, &d)| p.value(d))
-            .collect();
-        out.delta = delta;
-        out.verification = Some(verify(sys, params, &out, opts, rebuild)?);
-    }
-    Ok(out)
+    Ok(points)
 }
 
 fn check(sys: &DelaySs, params: &[UncertainReal], opts: &RobStabOptions) -> Result<()> {
@@ -928,4 +978,271 @@ mod tests {
         }
         assert!(fro(&b) <= fro(&m));
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Certified upper bound over all frequencies (delay-free loops; see the module docs).
+// ---------------------------------------------------------------------------------------------
+
+/// The state space of M(s) = C₁ (sI − A)⁻¹ B₁ + D₁₁ (the Δ channels of a delay-free loop).
+struct Cover {
+    a: Mat<C64>,
+    b1: Mat<C64>,
+    c1: Mat<C64>,
+    d11: Mat<C64>,
+}
+
+impl Cover {
+    fn new(sys: &DelaySs, n: usize) -> Cover {
+        let ss = sys.inner();
+        let cplx =
+            |m: &Mat<f64>, r: usize, c: usize| Mat::from_fn(r, c, |i, j| C64::new(m[(i, j)], 0.0));
+        let nx = ss.a().nrows();
+        let a = cplx(ss.a(), nx, nx);
+        Cover {
+            b1: Mat::from_fn(nx, n, |i, j| C64::new(ss.b()[(i, j)], 0.0)),
+            c1: Mat::from_fn(n, nx, |i, j| C64::new(ss.c()[(i, j)], 0.0)),
+            d11: Mat::from_fn(n, n, |i, j| C64::new(ss.d()[(i, j)], 0.0)),
+            a,
+        }
+    }
+
+    /// R₀ = (jωI − A)⁻¹ and M(jω) = C₁ R₀ B₁ + D₁₁.
+    fn at(&self, w: f64) -> Result<(Mat<C64>, Mat<C64>)> {
+        let nx = self.a.nrows();
+        let z = Mat::from_fn(nx, nx, |i, j| {
+            C64::new(0.0, if i == j { w } else { 0.0 }) - self.a[(i, j)]
+        });
+        let id = Mat::from_fn(nx, nx, |i, j| C64::new(if i == j { 1.0 } else { 0.0 }, 0.0));
+        let r0 = teleop_lti::linalg::solve_complex(z.as_ref(), id.as_ref(), "jwI - A")?;
+        let m = &self.c1 * &r0 * &self.b1 + &self.d11;
+        Ok((r0, m))
+    }
+}
+
+/// The outcome of [`interval_test`].
+struct IntervalTest {
+    /// μ̄ of the frequency-augmented matrix < 1: μ_Δ(M(jω)) < β on the whole interval.
+    pass: bool,
+    /// When it failed: the pointwise μ upper bound at the interval's centre frequency (the
+    /// interval test cannot certify a level below it, so the level must rise when it is
+    /// close).
+    centre: f64,
+    /// The centre frequency, rad/s (∞-proxy for θ = 0).
+    w: f64,
+}
+
+/// A frequency interval of the branch and bound: ω ∈ [a, b], or (`inverse`) θ = 1/ω ∈ [a, b]
+/// (the tail up to ω = ∞ at θ = 0).
+#[derive(Debug, Clone, Copy)]
+struct Interval {
+    a: f64,
+    b: f64,
+    inverse: bool,
+}
+
+impl Interval {
+    fn halves(self) -> [Interval; 2] {
+        let m = if !self.inverse && self.a > 0.0 && self.b / self.a > 1.5 {
+            (self.a * self.b).sqrt()
+        } else {
+            0.5 * (self.a + self.b)
+        };
+        [Interval { b: m, ..self }, Interval { a: m, ..self }]
+    }
+    fn centre_w(self) -> f64 {
+        let c = 0.5 * (self.a + self.b);
+        if self.inverse {
+            1.0 / c
+        } else {
+            c
+        }
+    }
+    fn narrow(self) -> bool {
+        self.b - self.a <= 1e-9 * self.b.max(1e-3)
+    }
+}
+
+/// Whether μ_Δ(M(jω)) < β on the whole interval (Ferreres & Biannic 1998, frequency as a real
+/// parameter). With c the centre and h the half-width:
+///
+/// * ω ∈ [c − h, c + h], jω = jc + jhδ_f: R₀ = (jcI − A)⁻¹,
+///   `M̃ = [[−jh R₀, R₀B₁], [−jh C₁R₀, M(jc)]]`, and
+///   det(I − M̃ diag(δ_f I, Δ)) = det(I + jhδ_f R₀)·det(I − M(jω)Δ);
+/// * θ = 1/ω ∈ [c − h, c + h] (the tail, θ = 0 is ω = ∞): E = (I + jcA)⁻¹,
+///   `M̃ = [[−jh EA, EB₁], [−hc C₁EA − jh C₁, D₁₁ − jc C₁EB₁]]`, and
+///   det(I − M̃ diag(δ_f I, Δ)) = det(E)·det(I + jθA)·det(I − M(j/θ)Δ).
+///
+/// The first factors are nonzero because A is Hurwitz, so μ̄ < 1 of `M̃ diag(I, I/β)` for the
+/// structure diag(δ_f1, …, δ_fnx, δ₁, …, δ_n) of real scalars proves the claim (independent
+/// δ_fi contain the repeated δ_f I: a larger set, a valid bound, and diagonal scalings that
+/// keep the D,G optimisation fast).
+fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<IntervalTest> {
+    let n = cv.d11.nrows();
+    let nx = cv.a.nrows();
+    let c = 0.5 * (iv.a + iv.b);
+    let h = 0.5 * (iv.b - iv.a);
+    let jh = C64::new(0.0, -h);
+    let (p11, p12, p21, m0) = if iv.inverse {
+        let z = Mat::from_fn(nx, nx, |i, j| {
+            C64::new(if i == j { 1.0 } else { 0.0 }, 0.0) + C64::new(0.0, c) * cv.a[(i, j)]
+        });
+        let id = Mat::from_fn(nx, nx, |i, j| C64::new(if i == j { 1.0 } else { 0.0 }, 0.0));
+        let e = teleop_lti::linalg::solve_complex(z.as_ref(), id.as_ref(), "I + j theta A")?;
+        let ea = &e * &cv.a;
+        let eb = &e * &cv.b1;
+        let cea = &cv.c1 * &ea;
+        let ceb = &cv.c1 * &eb;
+        let p11 = Mat::from_fn(nx, nx, |i, j| ea[(i, j)] * jh);
+        let p21 = Mat::from_fn(n, nx, |i, j| cea[(i, j)] * (-h * c) + cv.c1[(i, j)] * jh);
+        let m0 = Mat::from_fn(n, n, |i, j| cv.d11[(i, j)] - C64::new(0.0, c) * ceb[(i, j)]);
+        (p11, eb, p21, m0)
+    } else {
+        let (r0, m0) = cv.at(c)?;
+        let p12 = &r0 * &cv.b1;
+        let cr = &cv.c1 * &r0;
+        let p11 = Mat::from_fn(nx, nx, |i, j| r0[(i, j)] * jh);
+        let p21 = Mat::from_fn(n, nx, |i, j| cr[(i, j)] * jh);
+        (p11, p12, p21, m0)
+    };
+    let big = Mat::from_fn(nx + n, nx + n, |i, j| match (i < nx, j < nx) {
+        (true, true) => p11[(i, j)],
+        (true, false) => p12[(i, j - nx)] / beta,
+        (false, true) => p21[(i - nx, j)],
+        (false, false) => m0[(i - nx, j - nx)] / beta,
+    });
+    // a diagonal similarity commutes with the structure
+    let t = balance_diag(&big);
+    let big = Mat::from_fn(nx + n, nx + n, |i, j| big[(i, j)] * (t[i] / t[j]));
+    let s = BlockStructure::new(vec![Block::real(1); nx + n])?;
+    let ub = upper_bound(big.as_ref(), &s, mu)?;
+    if ub.value < 1.0 {
+        return Ok(IntervalTest {
+            pass: true,
+            centre: f64::NAN,
+            w: f64::NAN,
+        });
+    }
+    // the bound at the centre itself
+    let real_s = BlockStructure::new(vec![Block::real(1); n])?;
+    let centre = upper_of(&m0, 0.0, &real_s, mu)?;
+    let w = if iv.inverse {
+        if c > 0.0 {
+            1.0 / c
+        } else {
+            INFINITY_PROXY
+        }
+    } else {
+        c
+    };
+    Ok(IntervalTest {
+        pass: false,
+        centre,
+        w,
+    })
+}
+
+/// The certified sup over ω ∈ [0, ∞] of the μ upper bound (module docs): branch and bound on
+/// frequency intervals — [0, ω_min], log-spaced pieces of the grid's range, and θ = 1/ω ∈
+/// [0, 1/ω_max] for the tail — at the level β = (1 + ρ)/k_upper, raised where an interval's
+/// μ lower bound reaches it; failed intervals are halved. Returns the certified intervals'
+/// centres with the level each was certified at, the final level with the frequency where it
+/// was last raised.
+fn certified_upper(
+    sys: &DelaySs,
+    n: usize,
+    grid: &[f64],
+    k_upper: Option<f64>,
+    opts: &RobStabOptions,
+) -> Result<(Vec<MuUpperPoint>, MuUpperPoint)> {
+    let cv = Cover::new(sys, n);
+    let rho = opts.cover_margin;
+    let mut beta = k_upper
+        .filter(|k| k.is_finite() && *k > 0.0)
+        .map_or(0.0, |k| (1.0 + rho) / k);
+    let wmin = grid.iter().cloned().fold(f64::INFINITY, f64::min);
+    let wmax = grid.iter().cloned().fold(0.0, f64::max);
+    let mut todo: Vec<Interval> = vec![Interval {
+        a: 0.0,
+        b: wmin,
+        inverse: false,
+    }];
+    let pieces = opts.cover_pieces.max(1);
+    for i in 0..pieces {
+        let f = |k: usize| wmin * (wmax / wmin).powf(k as f64 / pieces as f64);
+        if f(i + 1) > f(i) {
+            todo.push(Interval {
+                a: f(i),
+                b: f(i + 1),
+                inverse: false,
+            });
+        }
+    }
+    todo.push(Interval {
+        a: 0.0,
+        b: 1.0 / wmax,
+        inverse: true,
+    });
+    let mut done: Vec<MuUpperPoint> = Vec::new();
+    let mut peak_w = f64::NAN;
+    if beta == 0.0 {
+        // no destabilising perturbation known: start from the bound at the grid's points
+        let real_s = BlockStructure::new(vec![Block::real(1); n])?;
+        let pts: Vec<f64> = grid
+            .par_iter()
+            .map(|&w| -> Result<f64> { upper_of(&cv.at(w)?.1, 0.0, &real_s, &opts.mu) })
+            .collect::<Result<Vec<_>>>()?;
+        beta = pts.iter().cloned().fold(0.0, f64::max) * (1.0 + rho);
+    }
+    let mut rounds = 0usize;
+    while !todo.is_empty() {
+        rounds += 1;
+        let tests: Vec<IntervalTest> = todo
+            .par_iter()
+            .map(|&iv| interval_test(&cv, iv, beta, &opts.mu))
+            .collect::<Result<Vec<_>>>()?;
+        let mut next = Vec::new();
+        let mut raised = beta;
+        for (&iv, t) in todo.iter().zip(&tests) {
+            if t.pass {
+                done.push(MuUpperPoint {
+                    w: iv.centre_w(),
+                    upper: beta,
+                });
+                continue;
+            }
+            let narrow = iv.narrow() || rounds > opts.cover_budget;
+            if t.centre * (1.0 + 0.5 * rho) >= beta || narrow {
+                // the level is (nearly) reached at the centre itself: raise it; the sup of
+                // the pointwise bound is then within 1 + ρ of the level
+                let to = (t.centre * (1.0 + rho)).max(beta * (1.0 + 0.5 * rho));
+                if to > raised {
+                    raised = to;
+                    peak_w = t.w;
+                }
+                next.push(iv);
+            } else {
+                next.extend(iv.halves());
+            }
+        }
+        beta = raised;
+        if std::env::var("GAPDBG").is_ok() {
+            eprintln!(
+                "round {rounds} todo {} beta {beta} done {}",
+                next.len(),
+                done.len()
+            );
+        }
+        todo = next;
+    }
+    if peak_w.is_nan() {
+        peak_w = done.first().map_or(0.0, |p| p.w);
+    }
+    Ok((
+        done,
+        MuUpperPoint {
+            w: peak_w,
+            upper: beta,
+        },
+    ))
 }

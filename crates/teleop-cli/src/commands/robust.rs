@@ -27,17 +27,20 @@ pub struct RobustArgs {
     /// or all (default: every group, all, and each parameter alone: a Table IV)
     #[arg(long, value_name = "GROUP")]
     pub group: Option<String>,
-    /// Number of log-spaced frequencies of the μ sweep between the scenario's w_min and w_max
-    /// (default 60; ω = 0, the loop's natural frequencies and ω → ∞ are always added)
-    #[arg(long, value_name = "N", default_value_t = 60)]
-    pub points: usize,
+    /// Number of log-spaced frequencies between the scenario's w_min and w_max (default: the
+    /// scenario's [analysis] w if it lists frequencies, else 60); given, it wins over
+    /// [analysis] w. The margins' upper bound of mu is certified between them (delay-free
+    /// loops); the grid seeds the search and its intervals
+    #[arg(long, value_name = "N")]
+    pub points: Option<usize>,
     /// ε of the complex regularisation of the real parameters in the μ upper bound (0 for
     /// none; docs/commands/robust.md)
     #[arg(long, value_name = "EPS", default_value_t = 0.02)]
     pub regularisation: f64,
     /// Instead of the margins: bounds on the worst-case gain |G_TO,FROM(jw)| over the declared
     /// box (of --group, default all), e.g. `x_o_star,x_n`; FROM an input and TO an output of
-    /// the scenario's loop (docs/commands/robust.md)
+    /// the scenario's loop or the difference of two, e.g. the tracking error `x_o-x_n`
+    /// (docs/commands/robust.md)
     #[arg(long, value_name = "FROM,TO")]
     pub wcgain: Option<String>,
 }
@@ -129,6 +132,7 @@ fn margin_json(m: &Margin) -> Value {
         "nominal_rightmost": [r.nominal_rightmost[0], r.nominal_rightmost[1]],
         "verification": verification,
         "frequencies": r.points.len(),
+        "certified": r.certified,
         "acceptable_percent": m.params.iter().map(|p| (p.name.clone(), fnum(p.percent_at(r.k_lower)))).collect::<Map<_, _>>(),
     })
 }
@@ -209,7 +213,7 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
     ));
     text.push_str(
         "margin k: every declared range may grow by the factor k (k_lower from the mu upper \
-         bound on the evaluated frequencies, k_upper a destabilising perturbation found)\n",
+         bound, k_upper a destabilising perturbation found)\n",
     );
     let mut rows = Vec::new();
     for m in t.group_margins.iter().chain(&t.single_margins) {
@@ -274,12 +278,28 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
             verified_text(m)
         ));
     }
-    text.push_str(&format!(
-        "mu upper bound: mixed D,G scalings with complex regularisation eps = {}; {} grid \
-         frequencies plus w = 0, natural frequencies, w -> inf proxies, refinement\n",
-        num(opts.regularisation),
-        opts.grid.len()
-    ));
+    let all_certified = t
+        .group_margins
+        .iter()
+        .chain(&t.single_margins)
+        .all(|m| m.result.certified);
+    text.push_str(&if all_certified {
+        format!(
+            "mu upper bound: mixed D,G scalings, certified on every frequency interval of [0, inf] \
+             (frequency as a real parameter, branch and bound from {} grid frequencies, level \
+             margin {}%)\n",
+            opts.grid.len(),
+            num(100.0 * opts.cover_margin)
+        )
+    } else {
+        format!(
+            "mu upper bound: mixed D,G scalings with complex regularisation eps = {}; {} grid \
+             frequencies plus w = 0, natural frequencies, w -> inf proxies, refinement (over \
+             the evaluated frequencies)\n",
+            num(opts.regularisation),
+            opts.grid.len()
+        )
+    });
     let groups: Vec<&str> = t.groups.iter().map(|g: &ParamGroup| g.name()).collect();
     let json = json!({
         "scenario": scenario_json(name, s),
@@ -317,8 +337,10 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
         )
         .into());
     }
-    if !(2..=100_000).contains(&args.points) {
-        return Err(InputError::new("--points", "must be between 2 and 100000").into());
+    if let Some(p) = args.points {
+        if !(2..=100_000).contains(&p) {
+            return Err(InputError::new("--points", "must be between 2 and 100000").into());
+        }
     }
     if !(args.regularisation.is_finite() && (0.0..1.0).contains(&args.regularisation)) {
         return Err(InputError::new("--regularisation", "must be in [0, 1)").into());
@@ -336,14 +358,18 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
                 )
                 .into());
             }
+            if g != "all" {
+                check_group_has_parameters(&name, &s, g)?;
+            }
             MarginSelection::Group(g.to_string())
         }
     };
     let lo = s.analysis.w_min.unwrap_or(1e-2);
     let hi = s.analysis.w_max.unwrap_or(1e3);
-    let grid = match &s.analysis.w {
-        Some(w) => w.clone(),
-        None => teleop_model::scenario::log_grid(lo, hi, args.points),
+    // an explicit --points wins over the scenario's [analysis] w
+    let grid = match (&s.analysis.w, args.points) {
+        (Some(w), None) => w.clone(),
+        (_, p) => teleop_model::scenario::log_grid(lo, hi, p.unwrap_or(60)),
     };
     let mut opts = RobStabOptions::default();
     opts.grid = grid;
@@ -361,6 +387,31 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
         }
     })?;
     Ok(render(&name, &s, &t, &opts))
+}
+
+/// The `--group` error for a group none of whose parameters the scenario declares uncertain
+/// (the flag's fault, not the file's).
+fn check_group_has_parameters(name: &str, s: &Scenario, g: &str) -> Result<()> {
+    use teleop_model::uncertainty::{parameter, uncertain_parameters};
+    let all = uncertain_parameters(s).map_err(|e| InputError::new(name, e))?;
+    if all
+        .iter()
+        .any(|p| parameter(s.system, &p.name).is_some_and(|i| i.group.name() == g))
+    {
+        return Ok(());
+    }
+    Err(InputError::new(
+        "--group",
+        format!(
+            "{g:?}: no parameter of this group is declared in the [uncertainty] section of {name} \
+             (declared: {})",
+            all.iter()
+                .map(|p| p.name.clone())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    )
+    .into())
 }
 
 /// `teleop robust SCENARIO --wcgain FROM,TO`: [`teleop_model::wcgain::scenario_wcgain`].
@@ -392,13 +443,13 @@ fn wcgain_command(
         )
         .into());
     }
-    if !outs.iter().any(|x| x == to) {
-        return Err(InputError::new(
-            "--wcgain",
-            format!("{to:?} is not an output of the loop ({available})"),
-        )
-        .into());
-    }
+    teleop_model::wcgain::output_terms(to, &outs).map_err(|e| {
+        let m = match e {
+            ModelError::Invalid(m) => m,
+            other => other.to_string(),
+        };
+        InputError::new("--wcgain", format!("{m} ({available})"))
+    })?;
     let all = uncertain_parameters(s).map_err(|e| InputError::new(name, e))?;
     let params: Vec<_> = match group {
         None | Some("all") => all,
