@@ -117,10 +117,12 @@ fn a_nominally_unstable_loop_exits_1() {
 
 /// Seed 000 Table IV with our gains (PFPF, k_fo = 1, k_pn = 2, k_fn = 0.01, zero delay) and
 /// every Table I parameter ± 10 %: the margins per group, with all uncertain and per
-/// parameter, and the average beside the paper's ≈ 37 %. Minutes in the test profile (the
-/// all-parameter margin is a 20 × 20 mixed-μ sweep with 20 blocks): run with --ignored.
+/// parameter, and the average beside the paper's ≈ 37 %; every bracket within 5 % and
+/// certified on all frequencies. Several minutes in the test profile on a loaded machine (the
+/// ten-parameter margin is about 130 interval tests, each a 16 × 16 mixed-μ bound with 16
+/// real blocks): run with --ignored; the fast tests below check the method on one parameter.
 #[test]
-#[ignore = "minutes: the ten-parameter mixed-mu sweep"]
+#[ignore = "minutes: twenty margins, one with ten parameters"]
 fn seed_000_table_iv() {
     let file = example("human_pfpf_uncertain.toml");
     let v = json(&["robust", &file, "--points", "30", "--json"], None);
@@ -137,10 +139,103 @@ fn seed_000_table_iv() {
         );
         assert!(lo > 0.0 && lo <= hi * (1.0 + 1e-9), "{m}");
     }
-    for m in &margins[..3] {
+    for m in margins.iter().chain(v["single"].as_array().unwrap()) {
         assert!(m["relative_gap"].as_f64().unwrap() < 0.05, "{m}");
+        assert_eq!(m["certified"], true, "{m}");
     }
     let avg = v["average_all_percent"]["capped"].as_f64().unwrap();
     println!("average acceptable variation with all parameters uncertain: {avg:.1}% (seed 000: about 37%)");
     assert!(avg > 10.0 && avg < 100.0);
+}
+
+/// The example with only the environment's k_e uncertain and an explicit `[analysis] w`.
+fn k_e_only(tag: &str, w: &str) -> TempFile {
+    let src = std::fs::read_to_string(example("human_pfpf_uncertain.toml")).unwrap();
+    let head = src.split("[uncertainty]").next().unwrap();
+    TempFile::new(
+        &format!("k_e_only_{tag}.toml"),
+        &format!("{head}[analysis]\nw = {w}\n\n[uncertainty]\nk_e = {{ percent = 10 }}\n"),
+    )
+}
+
+#[test]
+fn points_wins_over_the_scenario_grid_and_the_margin_is_certified() {
+    let f = k_e_only("points", "[0.5, 1.0, 2.0]");
+    let v = json(
+        &["robust", f.path(), "--group", "environment", "--json"],
+        None,
+    );
+    assert_eq!(v["grid_points"], 3, "{v}");
+    let m = &v["margins"][0];
+    assert_eq!(m["certified"], true, "{m}");
+    let (lo, hi) = (
+        m["k_lower"].as_f64().unwrap(),
+        m["k_upper"].as_f64().unwrap(),
+    );
+    // one parameter: no regularisation cost any more, only the 1 % level margin
+    assert!(lo <= hi && (hi - lo) / hi < 0.015, "{m}");
+    let v = json(
+        &[
+            "robust",
+            f.path(),
+            "--group",
+            "environment",
+            "--points",
+            "7",
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(v["grid_points"], 7, "{v}");
+    let m2 = &v["margins"][0];
+    // the certificate covers every frequency whatever the grid: the same bracket to the margin
+    let lo2 = m2["k_lower"].as_f64().unwrap();
+    assert!(lo2 <= hi && (hi - lo2) / hi < 0.015, "{m2}");
+}
+
+#[test]
+fn a_group_without_declared_parameters_is_the_flags_error() {
+    let f = k_e_only("group", "[0.5, 1.0, 2.0]");
+    fails(
+        &["robust", f.path(), "--group", "novice"],
+        None,
+        2,
+        &["--group", "novice", "declared: k_e"],
+    );
+    fails(
+        &[
+            "robust",
+            f.path(),
+            "--group",
+            "operator",
+            "--wcgain",
+            "x_o_star,x_n",
+        ],
+        None,
+        2,
+        &["--group", "operator"],
+    );
+}
+
+#[test]
+fn wcgain_takes_a_difference_of_outputs() {
+    let f = k_e_only("wcgain", "[0.5, 1.0, 2.0]");
+    let v = json(
+        &["robust", f.path(), "--wcgain", "x_o_star,x_o-x_n", "--json"],
+        None,
+    );
+    let g = &v["wcgain"];
+    assert_eq!(g["to"], "x_o-x_n");
+    let (lo, hi) = (g["lower"].as_f64().unwrap(), g["upper"].as_f64().unwrap());
+    assert!(lo > 0.0 && lo <= hi && hi <= lo * 1.01, "{g}");
+    assert!(
+        g["verified"]["relative_error"].as_f64().unwrap() < 1e-6,
+        "{g}"
+    );
+    fails(
+        &["robust", f.path(), "--wcgain", "x_o_star,x_o-x_q"],
+        None,
+        2,
+        &["--wcgain", "\"x_q\"", "difference"],
+    );
 }

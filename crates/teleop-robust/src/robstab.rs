@@ -16,13 +16,30 @@
 //! 29(1); Zhou, Doyle & Glover 1996, *Robust and Optimal Control*, Thm 11.8). [`robstab`]
 //! returns a bracket `k_lower ≤ k* ≤ k_upper`:
 //!
-//! * **k_lower = 1 / sup_ω μ̄(ω)**, μ̄ the mixed-μ D,G upper bound of [`crate::mu::mu`] on the
-//!   frequency grid with ω = 0, the loop's natural frequencies, proxies for ω → ∞ (three
-//!   frequencies 10³, 10⁵, 10⁷ times the top of the grid, where M(jω) tends to its
-//!   feedthrough) and golden-section refinement of each local maximum (Kiefer 1953). *Real-μ
+//! * **k_lower = 1 / β**, β a level the μ upper bound is proved not to reach on any
+//!   frequency. *Delay-free loops* (the default, [`RobStabOptions::certify`]): M(s) =
+//!   C₁(sI − A)⁻¹B₁ + D₁₁, and β is **certified on every interval of ω ∈ [0, ∞]**, not only
+//!   at sampled frequencies. Frequency is treated as one more real parameter (Ferreres &
+//!   Biannic 1998, "A μ analysis technique without frequency gridding", ACC): on
+//!   ω ∈ [c − h, c + h], jω = jc + jhδ_f with δ_f ∈ [−1, 1], and M(jω) is an upper LFT of
+//!   δ_f I_{n_x} around `M̃ = [[−jhR₀, R₀B₁], [−jhC₁R₀, M(jc)]]`, R₀ = (jcI − A)⁻¹ (the tail
+//!   ω ≥ ω_max in θ = 1/ω ∈ [0, 1/ω_max] likewise, ω = ∞ included). The mixed D,G upper
+//!   bound of `M̃ diag(I, I/β)` below 1 for diag(δ_f1, …, δ_fnx, δ₁, …, δ_n) (independent
+//!   δ_fi: a larger set than δ_f I, so still valid) proves μ_Δ(M(jω)) < β on the whole
+//!   interval. A branch and bound halves the intervals that fail and raises β to
+//!   (1 + ρ)·μ̄(M(jc)) where the pointwise bound at a failing interval's centre is within
+//!   ρ/2 of β ([`RobStabOptions::cover_margin`] ρ = 1 %): β ends within about 1 + ρ of
+//!   sup_ω μ̄(M(jω)) for the real structure itself — no complex regularisation, so none of
+//!   its cost (which on seed 000's ten parameters was 11 %: the ε-regularised bound is
+//!   continuous but grows by ε·μ_complex, and μ_complex ≫ μ_real near the environment's
+//!   resonance). *Loops with delays:* β = sup μ̄ over the evaluated frequencies only: the
+//!   grid with ω = 0, the loop's natural frequencies, proxies for ω → ∞ (three frequencies
+//!   10³, 10⁵, 10⁷ times the top of the grid, where M(jω) tends to its feedthrough) and
+//!   golden-section refinement of each local maximum (Kiefer 1953). *Real-μ
 //!   discontinuity:* for purely real Δ, μ(M(jω)) is discontinuous in ω — for one parameter it
-//!   is |M(jω)| where M(jω) is real and 0 elsewhere — so a grid would miss its peaks. The
-//!   upper bound is therefore computed for the *regularised* structure Δ + ε C, C a diagonal
+//!   is |M(jω)| where M(jω) is real and 0 elsewhere — so a grid would miss its peaks. On
+//!   this path the upper bound is therefore computed for the *regularised* structure Δ + ε C,
+//!   C a diagonal
 //!   of complex scalars with |c_i| ≤ ‖δ‖∞ (default ε = 0.02; the augmented matrix is
 //!   `[[M, εM], [M, εM]]` with blocks `r1 × n, c1 × n`; a single full complex block would be
 //!   cheaper but cannot be scaled channel by channel and is far more conservative on badly
@@ -31,14 +48,15 @@
 //!   (at high frequency). That set contains the real one, so its
 //!   μ is an upper bound of the real μ, and it is continuous in ω (Packard & Pandey 1993,
 //!   "Continuity properties of the real/complex structured singular value", IEEE TAC 38(3),
-//!   whose remedy this is). The price is at most a factor ≈ 1 + ε at the critical frequency.
-//!   The sup is over the evaluated frequencies only.
+//!   whose remedy this is). The price is a factor 1 + ε·μ_complex/μ_real at the critical
+//!   frequency (≈ 1 + ε for one parameter).
 //! * **k_upper = ‖δ*‖∞** for a destabilising δ* actually found: along a direction d the loop
 //!   with δ = t d has a root at jω exactly when 1/t is a real eigenvalue of M(jω) diag(d), so
 //!   the smallest destabilising t along d is found by tracking the eigenvalues of
 //!   M(jω) diag(d) over the grid and bisecting each crossing of the real axis (and reading the
-//!   real eigenvalues at ω = 0). Directions tried: the coordinate axes, the vertices of the box
-//!   (up to [`RobStabOptions::vertex_limit`] parameters), the real Δ of the μ lower bound
+//!   real eigenvalues at ω = 0). Directions tried: the coordinate axes, all vertices of the
+//!   box (up to [`RobStabOptions::vertex_limit`] = 10 parameters), the real Δ of the μ lower
+//!   bound
 //!   (Young & Doyle power iteration, [`crate::mu`]) at the upper bound's peaks; the best are
 //!   refined by a pattern search on d. δ* is returned with the critical frequency ω_c and the
 //!   residual σ_min(I − M(jω_c) Δ*), and it is *verified* by closing it around the loop
@@ -299,15 +317,8 @@ pub fn robstab_with(
             best = Some(refined);
         }
     }
-    if std::env::var("GAPDBG").is_ok() {
-        eprintln!(
-            "k_upper search done: {:?} at {:?}",
-            best.as_ref().map(|b| b.0),
-            std::time::SystemTime::now()
-        );
-    }
     let (mut points, peak, certified) = if opts.certify && sys.ndelays() == 0 {
-        let (points, peak) = certified_upper(sys, n, &opts.grid, best.as_ref().map(|b| b.0), opts)?;
+        let (points, peak) = certified_upper(sys, n, &opts.grid, best.as_ref(), opts)?;
         (points, peak, true)
     } else {
         let points = grid_upper(sys, n, &grid, wmax, &best, &mut ev, opts)?;
@@ -1147,14 +1158,15 @@ fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<
 /// [0, 1/ω_max] for the tail — at the level β = (1 + ρ)/k_upper, raised where an interval's
 /// μ lower bound reaches it; failed intervals are halved. Returns the certified intervals'
 /// centres with the level each was certified at, the final level with the frequency where it
-/// was last raised.
+/// was last raised (the critical frequency of `best` if never).
 fn certified_upper(
     sys: &DelaySs,
     n: usize,
     grid: &[f64],
-    k_upper: Option<f64>,
+    best: Option<&(f64, f64, Vec<f64>)>,
     opts: &RobStabOptions,
 ) -> Result<(Vec<MuUpperPoint>, MuUpperPoint)> {
+    let k_upper = best.map(|b| b.0);
     let cv = Cover::new(sys, n);
     let rho = opts.cover_margin;
     let mut beta = k_upper
@@ -1226,17 +1238,11 @@ fn certified_upper(
             }
         }
         beta = raised;
-        if std::env::var("GAPDBG").is_ok() {
-            eprintln!(
-                "round {rounds} todo {} beta {beta} done {}",
-                next.len(),
-                done.len()
-            );
-        }
         todo = next;
     }
     if peak_w.is_nan() {
-        peak_w = done.first().map_or(0.0, |p| p.w);
+        // never raised: the level is (1 + ρ)/k_upper, reached at the critical frequency
+        peak_w = best.map_or_else(|| done.first().map_or(0.0, |p| p.w), |b| b.1);
     }
     Ok((
         done,
