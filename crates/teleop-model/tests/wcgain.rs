@@ -37,6 +37,21 @@ fn rebuilt_gain(
     cl.eval(Complex64::new(0.0, w)).unwrap()[(o, i)].norm()
 }
 
+/// The bounds bracket the best sampled gain (the lower within 0.1 % of it) and lie within 5 %.
+fn assert_brackets(best: f64, g: &teleop_robust::WcGain) {
+    assert!(
+        best <= g.upper * (1.0 + 1e-9),
+        "sampled {best} > upper {}",
+        g.upper
+    );
+    assert!(
+        g.lower >= best * (1.0 - 1e-3),
+        "lower {} << sampled {best}",
+        g.lower
+    );
+    assert!(g.upper <= g.lower * 1.05, "gap {} .. {}", g.lower, g.upper);
+}
+
 #[test]
 fn bounds_bracket_the_sampled_worst_gain_of_two_parameters() {
     let s = example("human_pfpf_uncertain.toml");
@@ -72,17 +87,7 @@ fn bounds_bracket_the_sampled_worst_gain_of_two_parameters() {
             ));
         }
     }
-    assert!(
-        best <= g.upper * (1.0 + 1e-9),
-        "sampled {best} > upper {}",
-        g.upper
-    );
-    assert!(
-        g.lower >= best * (1.0 - 1e-3),
-        "lower {} << sampled {best}",
-        g.lower
-    );
-    assert!(g.upper <= g.lower * 1.05, "gap {} .. {}", g.lower, g.upper);
+    assert_brackets(best, g);
     // the nominal gain at the critical frequency
     let nom = rebuilt_gain(&s, &names, &[0.02, 1.0], "x_o_star", "x_n", g.frequency);
     assert!((g.nominal - nom).abs() <= 1e-9 * nom.max(1.0));
@@ -152,17 +157,7 @@ fn a_difference_output_brackets_the_sampled_tracking_error() {
             best = best.max(error_gain(&[unc[0].value(d[0]), unc[1].value(d[1])]));
         }
     }
-    assert!(
-        best <= g.upper * (1.0 + 1e-9),
-        "sampled {best} > upper {}",
-        g.upper
-    );
-    assert!(
-        g.lower >= best * (1.0 - 1e-3),
-        "lower {} << sampled {best}",
-        g.lower
-    );
-    assert!(g.upper <= g.lower * 1.05, "gap {} .. {}", g.lower, g.upper);
+    assert_brackets(best, g);
     // not the gain of either output alone
     let nominal_error = error_gain(&[1.0, 0.275]);
     assert!((g.nominal - nominal_error).abs() <= 1e-9 * nominal_error.max(1.0));
