@@ -952,6 +952,92 @@ fn verify(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use teleop_lti::{Ss, TimeDomain};
+
+    /// ẋ = −a x + p x with p = p₀ ± r: M(s) = a_p/(s + a − p₀) with a_p = r p₀, real μ
+    /// a_p/(a − p₀) at ω = 0 (M is real only there), so k* = (a − p₀)/a_p exactly.
+    fn first_order(a: f64, p0: f64, percent: f64) -> (DelaySs, UncertainReal) {
+        let p = UncertainReal::percent("p", p0, percent).unwrap();
+        let gb = DelaySs::from_ss(p.gain_block("x", "y").unwrap());
+        let plant = Ss::from_rows(
+            &[vec![-a]],
+            &[vec![1.0]],
+            &[vec![1.0]],
+            &[],
+            TimeDomain::Continuous,
+        )
+        .unwrap()
+        .with_input_names(&["y"])
+        .unwrap()
+        .with_output_names(&["x"])
+        .unwrap();
+        let mut ic = teleop_lti::DelayInterconnect::new();
+        ic.add(&gb);
+        ic.add(&plant);
+        (ic.build(&["w_p"], &["z_p"]).unwrap(), p)
+    }
+
+    #[test]
+    fn the_certified_margin_brackets_the_exact_one_within_the_level_margin() {
+        let (sys, p) = first_order(3.0, 1.0, 50.0);
+        let exact = (3.0 - 1.0) / 0.5;
+        let mut opts = RobStabOptions::default();
+        opts.grid = vec![0.1, 1.0, 10.0];
+        let r = robstab(&sys, std::slice::from_ref(&p), &opts).unwrap();
+        assert!(r.certified);
+        assert!(
+            r.k_lower <= exact && exact <= r.k_upper * (1.0 + 1e-9),
+            "{r:?}"
+        );
+        assert!(
+            r.k_lower >= exact / (1.0 + 2.0 * opts.cover_margin),
+            "{}",
+            r.k_lower
+        );
+        assert!((r.k_upper - exact).abs() < 1e-6 * exact, "{}", r.k_upper);
+        assert_eq!(r.critical_frequency, Some(0.0));
+        // the grid method (with its regularisation) is valid but not tighter here
+        opts.certify = false;
+        let g = robstab(&sys, &[p], &opts).unwrap();
+        assert!(!g.certified && g.k_lower <= exact);
+    }
+
+    /// A certified interval must not hide a peak between grid points: a lightly damped
+    /// resonance far from every grid frequency still bounds k_lower.
+    #[test]
+    fn a_resonance_between_grid_points_is_not_missed() {
+        // ẍ + 2ζω₀ẋ + ω₀²x = −f, f = p ẋ: p adds damping; 2ζω₀ + p < 0 destabilises at ω₀
+        let (z, w0) = (0.01, 7.3);
+        let p = UncertainReal::percent("p", 0.5, 20.0).unwrap();
+        let gb = DelaySs::from_ss(p.gain_block("v", "f").unwrap());
+        let plant = Ss::from_rows(
+            &[vec![0.0, 1.0], vec![-w0 * w0, -2.0 * z * w0]],
+            &[vec![0.0], vec![-1.0]],
+            &[vec![0.0, 1.0]],
+            &[],
+            TimeDomain::Continuous,
+        )
+        .unwrap()
+        .with_input_names(&["f"])
+        .unwrap()
+        .with_output_names(&["v"])
+        .unwrap();
+        let mut ic = teleop_lti::DelayInterconnect::new();
+        ic.add(&gb);
+        ic.add(&plant);
+        let sys = ic.build(&["w_p"], &["z_p"]).unwrap();
+        // damping 2ζω₀ + p(δ) = 0 at p = 0.5 + 0.1δ = −2ζω₀
+        let exact = (2.0 * z * w0 + 0.5) / 0.1;
+        let mut opts = RobStabOptions::default();
+        opts.grid = vec![0.1, 1.0, 100.0]; // nothing near ω₀ = 7.3
+        let r = robstab(&sys, &[p], &opts).unwrap();
+        assert!(r.certified);
+        assert!(
+            r.k_lower <= exact * (1.0 + 1e-9) && exact <= r.k_upper * (1.0 + 1e-6),
+            "{r:?}"
+        );
+        assert!(r.k_lower >= exact / 1.03, "{} vs {exact}", r.k_lower);
+    }
 
     /// Regression: M(jω) of seed 000's novice parameters at high frequency is nearly lower
     /// triangular (the masses' channel is fed by the others, not back); its real μ is the
