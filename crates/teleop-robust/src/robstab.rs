@@ -981,8 +981,10 @@ mod tests {
     fn the_certified_margin_brackets_the_exact_one_within_the_level_margin() {
         let (sys, p) = first_order(3.0, 1.0, 50.0);
         let exact = (3.0 - 1.0) / 0.5;
-        let mut opts = RobStabOptions::default();
-        opts.grid = vec![0.1, 1.0, 10.0];
+        let mut opts = RobStabOptions {
+            grid: vec![0.1, 1.0, 10.0],
+            ..RobStabOptions::default()
+        };
         let r = robstab(&sys, std::slice::from_ref(&p), &opts).unwrap();
         assert!(r.certified);
         assert!(
@@ -1028,8 +1030,10 @@ mod tests {
         let sys = ic.build(&["w_p"], &["z_p"]).unwrap();
         // damping 2ζω₀ + p(δ) = 0 at p = 0.5 + 0.1δ = −2ζω₀
         let exact = (2.0 * z * w0 + 0.5) / 0.1;
-        let mut opts = RobStabOptions::default();
-        opts.grid = vec![0.1, 1.0, 100.0]; // nothing near ω₀ = 7.3
+        let opts = RobStabOptions {
+            grid: vec![0.1, 1.0, 100.0], // nothing near ω₀ = 7.3
+            ..RobStabOptions::default()
+        };
         let r = robstab(&sys, &[p], &opts).unwrap();
         assert!(r.certified);
         assert!(
@@ -1129,6 +1133,14 @@ struct IntervalTest {
     w: f64,
 }
 
+/// The blocks of Δ in the certified path: one real scalar per uncertain parameter. This is
+/// the one place that knows the structure of Δ; other block types (complex dynamic blocks)
+/// go here, with their channels after the real ones. The interval LFT of [`interval_test`]
+/// does not depend on Δ's structure — it only prepends the frequency's real scalars.
+fn delta_blocks(n: usize) -> Vec<Block> {
+    vec![Block::real(1); n]
+}
+
 /// A frequency interval of the branch and bound: ω ∈ [a, b], or (`inverse`) θ = 1/ω ∈ [a, b]
 /// (the tail up to ω = ∞ at θ = 0).
 #[derive(Debug, Clone, Copy)]
@@ -1211,9 +1223,17 @@ fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<
     // a diagonal similarity commutes with the structure
     let t = balance_diag(&big);
     let big = Mat::from_fn(nx + n, nx + n, |i, j| big[(i, j)] * (t[i] / t[j]));
-    let s = BlockStructure::new(vec![Block::real(1); nx + n])?;
-    let ub = upper_bound(big.as_ref(), &s, mu)?;
-    if ub.value < 1.0 {
+    let mut blocks = vec![Block::real(1); nx];
+    blocks.extend(delta_blocks(n));
+    let s = BlockStructure::new(blocks)?;
+    // the Osborne-balanced bound alone is a valid (looser) bound: enough far below the level
+    let quick = MuOptions {
+        optimise_upper: false,
+        ..mu.clone()
+    };
+    let pass = upper_bound(big.as_ref(), &s, &quick)?.value < 1.0
+        || upper_bound(big.as_ref(), &s, mu)?.value < 1.0;
+    if pass {
         return Ok(IntervalTest {
             pass: true,
             centre: f64::NAN,
@@ -1221,7 +1241,7 @@ fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<
         });
     }
     // the bound at the centre itself
-    let real_s = BlockStructure::new(vec![Block::real(1); n])?;
+    let real_s = BlockStructure::new(delta_blocks(n))?;
     let centre = upper_of(&m0, 0.0, &real_s, mu)?;
     let w = if iv.inverse {
         if c > 0.0 {
