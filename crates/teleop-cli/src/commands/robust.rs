@@ -33,8 +33,9 @@ pub struct RobustArgs {
     /// loops); the grid seeds the search and its intervals
     #[arg(long, value_name = "N")]
     pub points: Option<usize>,
-    /// ε of the complex regularisation of the real parameters in the μ upper bound (0 for
-    /// none; docs/commands/robust.md)
+    /// ε of the complex regularisation of the real parameters in the μ upper bound of the
+    /// grid method, used for loops with delays (0 for none; delay-free loops get the
+    /// certified bound of the real structure itself; docs/commands/robust.md)
     #[arg(long, value_name = "EPS", default_value_t = 0.02)]
     pub regularisation: f64,
     /// Instead of the margins: bounds on the worst-case gain |G_TO,FROM(jw)| over the declared
