@@ -518,6 +518,9 @@ fn check(sys: &DelaySs, params: &[UncertainReal], opts: &RobStabOptions) -> Resu
     Ok(())
 }
 
+/// The smallest level β the certified path tries (k_lower ≤ 1/β = 10¹²).
+const MIN_LEVEL: f64 = 1e-12;
+
 /// The frequency (rad/s) from which a grid point stands for ω → ∞.
 const INFINITY_PROXY: f64 = 1e9;
 
@@ -1312,6 +1315,9 @@ fn certified_upper(
             .collect::<Result<Vec<_>>>()?;
         beta = pts.iter().cloned().fold(0.0, f64::max) * (1.0 + rho);
     }
+    // μ ≡ 0 on the grid (e.g. no feedback through the parameters): certify a tiny level,
+    // k_lower = 10¹² (the tests divide by β)
+    beta = beta.max(MIN_LEVEL);
     let mut rounds = 0usize;
     while !todo.is_empty() {
         rounds += 1;
