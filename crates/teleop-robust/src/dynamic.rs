@@ -588,6 +588,8 @@ pub fn robstab_dynamic_with(
             nominal_rightmost: [right.re, right.im],
             verification: None,
             points,
+            // the grid bound above: over the evaluated frequencies only
+            certified: false,
         },
         dynamic_names: dynamic.iter().map(|b| b.name.clone()).collect(),
         dynamic_delta: Vec::new(),

@@ -16,13 +16,30 @@
 //! 29(1); Zhou, Doyle & Glover 1996, *Robust and Optimal Control*, Thm 11.8). [`robstab`]
 //! returns a bracket `k_lower ≤ k* ≤ k_upper`:
 //!
-//! * **k_lower = 1 / sup_ω μ̄(ω)**, μ̄ the mixed-μ D,G upper bound of [`crate::mu::mu`] on the
-//!   frequency grid with ω = 0, the loop's natural frequencies, proxies for ω → ∞ (three
-//!   frequencies 10³, 10⁵, 10⁷ times the top of the grid, where M(jω) tends to its
-//!   feedthrough) and golden-section refinement of each local maximum (Kiefer 1953). *Real-μ
+//! * **k_lower = 1 / β**, β a level the μ upper bound is proved not to reach on any
+//!   frequency. *Delay-free loops* (the default, [`RobStabOptions::certify`]): M(s) =
+//!   C₁(sI − A)⁻¹B₁ + D₁₁, and β is **certified on every interval of ω ∈ [0, ∞]**, not only
+//!   at sampled frequencies. Frequency is treated as one more real parameter (Ferreres &
+//!   Biannic 1998, "A μ analysis technique without frequency gridding", ACC): on
+//!   ω ∈ [c − h, c + h], jω = jc + jhδ_f with δ_f ∈ [−1, 1], and M(jω) is an upper LFT of
+//!   δ_f I_{n_x} around `M̃ = [[−jhR₀, R₀B₁], [−jhC₁R₀, M(jc)]]`, R₀ = (jcI − A)⁻¹ (the tail
+//!   ω ≥ ω_max in θ = 1/ω ∈ [0, 1/ω_max] likewise, ω = ∞ included). The mixed D,G upper
+//!   bound of `M̃ diag(I, I/β)` below 1 for diag(δ_f1, …, δ_fnx, δ₁, …, δ_n) (independent
+//!   δ_fi: a larger set than δ_f I, so still valid) proves μ_Δ(M(jω)) < β on the whole
+//!   interval. A branch and bound halves the intervals that fail and raises β to
+//!   (1 + ρ)·μ̄(M(jc)) where the pointwise bound at a failing interval's centre is within
+//!   ρ/2 of β ([`RobStabOptions::cover_margin`] ρ = 1 %): β ends within about 1 + ρ of
+//!   sup_ω μ̄(M(jω)) for the real structure itself — no complex regularisation, so none of
+//!   its cost (which on seed 000's ten parameters was 11 %: the ε-regularised bound is
+//!   continuous but grows by ε·μ_complex, and μ_complex ≫ μ_real near the environment's
+//!   resonance). *Loops with delays:* β = sup μ̄ over the evaluated frequencies only: the
+//!   grid with ω = 0, the loop's natural frequencies, proxies for ω → ∞ (three frequencies
+//!   10³, 10⁵, 10⁷ times the top of the grid, where M(jω) tends to its feedthrough) and
+//!   golden-section refinement of each local maximum (Kiefer 1953). *Real-μ
 //!   discontinuity:* for purely real Δ, μ(M(jω)) is discontinuous in ω — for one parameter it
-//!   is |M(jω)| where M(jω) is real and 0 elsewhere — so a grid would miss its peaks. The
-//!   upper bound is therefore computed for the *regularised* structure Δ + ε C, C a diagonal
+//!   is |M(jω)| where M(jω) is real and 0 elsewhere — so a grid would miss its peaks. On
+//!   this path the upper bound is therefore computed for the *regularised* structure Δ + ε C,
+//!   C a diagonal
 //!   of complex scalars with |c_i| ≤ ‖δ‖∞ (default ε = 0.02; the augmented matrix is
 //!   `[[M, εM], [M, εM]]` with blocks `r1 × n, c1 × n`; a single full complex block would be
 //!   cheaper but cannot be scaled channel by channel and is far more conservative on badly
@@ -31,14 +48,15 @@
 //!   (at high frequency). That set contains the real one, so its
 //!   μ is an upper bound of the real μ, and it is continuous in ω (Packard & Pandey 1993,
 //!   "Continuity properties of the real/complex structured singular value", IEEE TAC 38(3),
-//!   whose remedy this is). The price is at most a factor ≈ 1 + ε at the critical frequency.
-//!   The sup is over the evaluated frequencies only.
+//!   whose remedy this is). The price is a factor 1 + ε·μ_complex/μ_real at the critical
+//!   frequency (≈ 1 + ε for one parameter).
 //! * **k_upper = ‖δ*‖∞** for a destabilising δ* actually found: along a direction d the loop
 //!   with δ = t d has a root at jω exactly when 1/t is a real eigenvalue of M(jω) diag(d), so
 //!   the smallest destabilising t along d is found by tracking the eigenvalues of
 //!   M(jω) diag(d) over the grid and bisecting each crossing of the real axis (and reading the
-//!   real eigenvalues at ω = 0). Directions tried: the coordinate axes, the vertices of the box
-//!   (up to [`RobStabOptions::vertex_limit`] parameters), the real Δ of the μ lower bound
+//!   real eigenvalues at ω = 0). Directions tried: the coordinate axes, all vertices of the
+//!   box (up to [`RobStabOptions::vertex_limit`] = 10 parameters), the real Δ of the μ lower
+//!   bound
 //!   (Young & Doyle power iteration, [`crate::mu`]) at the upper bound's peaks; the best are
 //!   refined by a pattern search on d. δ* is returned with the critical frequency ω_c and the
 //!   residual σ_min(I − M(jω_c) Δ*), and it is *verified* by closing it around the loop
@@ -72,6 +90,18 @@ pub struct RobStabOptions {
     pub vertex_limit: usize,
     /// Options of the characteristic-root computations (nominal and verification).
     pub spectrum: SpectrumOptions,
+    /// Certify the upper bound of μ on every frequency interval (delay-free loops; module
+    /// docs) instead of evaluating it on the grid only.
+    pub certify: bool,
+    /// Relative margin ρ of the interval certificates: each interval is certified at a level
+    /// β ≥ (1 + ρ)·(the bound at its centre) (the price ρ in k_lower buys wider intervals).
+    pub cover_margin: f64,
+    /// Rounds of interval halving after which the failing intervals raise the level by the
+    /// factor 1 + ρ instead of being halved again.
+    pub cover_budget: usize,
+    /// Initial intervals of the branch and bound between the grid's lowest and highest
+    /// frequency (log-spaced; [0, ω_min] and the tail [ω_max, ∞] come on top).
+    pub cover_pieces: usize,
 }
 
 impl Default for RobStabOptions {
@@ -87,8 +117,12 @@ impl Default for RobStabOptions {
                 ..MuOptions::default()
             },
             refine_steps: 14,
-            vertex_limit: 7,
+            vertex_limit: 10,
             spectrum: SpectrumOptions::default(),
+            certify: true,
+            cover_margin: 0.01,
+            cover_budget: 40,
+            cover_pieces: 12,
         }
     }
 }
@@ -149,8 +183,12 @@ pub struct RobStab {
     pub nominal_rightmost: [f64; 2],
     /// The substitution check of δ*.
     pub verification: Option<Verification>,
-    /// The upper bound at every evaluated frequency, sorted.
+    /// The upper bound at every evaluated frequency, sorted (with certification: the centres
+    /// of the certified intervals and the bound their scalings give there).
     pub points: Vec<MuUpperPoint>,
+    /// Whether k_lower is certified for every ω ∈ [0, ∞] (interval certificates, module docs)
+    /// rather than over the evaluated frequencies only.
+    pub certified: bool,
 }
 
 impl RobStab {
@@ -279,6 +317,68 @@ pub fn robstab_with(
             best = Some(refined);
         }
     }
+    let (mut points, peak, certified) = if opts.certify && sys.ndelays() == 0 {
+        let (points, peak) = certified_upper(sys, n, &opts.grid, best.as_ref(), opts)?;
+        (points, peak, true)
+    } else {
+        let points = grid_upper(sys, n, &grid, wmax, &best, &mut ev, opts)?;
+        let peak = points
+            .iter()
+            .copied()
+            .max_by(|a, b| a.upper.total_cmp(&b.upper))
+            .expect("non-empty grid");
+        (points, peak, false)
+    };
+    points.sort_by(|a, b| a.w.total_cmp(&b.w));
+    let k_lower = if peak.upper > 0.0 {
+        1.0 / peak.upper
+    } else {
+        f64::INFINITY
+    };
+
+    let mut out = RobStab {
+        names: params.iter().map(|p| p.name.clone()).collect(),
+        k_lower,
+        k_upper: f64::INFINITY,
+        mu_upper_peak: peak.upper,
+        peak_frequency: peak.w,
+        critical_frequency: None,
+        delta: Vec::new(),
+        values: Vec::new(),
+        residual: f64::NAN,
+        nominal_rightmost: [right.re, right.im],
+        verification: None,
+        points,
+        certified,
+    };
+    if let Some((k, w, delta)) = best {
+        let m = ev.m(w)?;
+        out.residual = singular_residual(&m, &delta);
+        out.k_upper = k;
+        out.critical_frequency = Some(w);
+        out.values = params
+            .iter()
+            .zip(&delta)
+            .map(|(p, &d)| p.value(d))
+            .collect();
+        out.delta = delta;
+        out.verification = Some(verify(sys, params, &out, opts, rebuild)?);
+    }
+    Ok(out)
+}
+
+/// The μ upper bound of the regularised structure on the grid (plus ω_c, ∞ proxies and
+/// golden-section refinement of the local maxima): the method for loops with delays.
+fn grid_upper(
+    sys: &DelaySs,
+    n: usize,
+    grid: &[f64],
+    wmax: f64,
+    best: &Option<(f64, f64, Vec<f64>)>,
+    ev: &mut Eval,
+    opts: &RobStabOptions,
+) -> Result<Vec<MuUpperPoint>> {
+    let real_s = BlockStructure::new(vec![Block::real(1); n])?;
     // μ upper bound on the regularised structure over the grid (plus ω_c and ∞ proxies)
     let eps = opts.regularisation;
     let aug_s = if eps > 0.0 {
@@ -288,8 +388,8 @@ pub fn robstab_with(
     } else {
         real_s.clone()
     };
-    let mut ugrid = grid.clone();
-    if let Some((_, w, _)) = &best {
+    let mut ugrid = grid.to_vec();
+    if let Some((_, w, _)) = best {
         ugrid.push(*w);
     }
     for f in [1e3, 1e5] {
@@ -309,7 +409,7 @@ pub fn robstab_with(
     let mut uvals = cheap.clone();
     // the sup is at least the bound at ω_c, which is at least 1/k_upper (μ ≥ 1/‖δ*‖∞ there)
     let mut best_full = 0.0f64;
-    if let Some((k, w, _)) = &best {
+    if let Some((k, w, _)) = best {
         if let Some(i) = ugrid.iter().position(|x| x == w) {
             uvals[i] = upper_of(&ev.m(*w)?, eps, &aug_s, &opts.mu)?.min(cheap[i]);
             best_full = uvals[i].max(1.0 / k);
@@ -373,7 +473,7 @@ pub fn robstab_with(
                 continue;
             }
             golden(
-                &mut ev,
+                ev,
                 lo,
                 hi,
                 opts.refine_steps,
@@ -384,46 +484,7 @@ pub fn robstab_with(
             )?;
         }
     }
-    points.sort_by(|a, b| a.w.total_cmp(&b.w));
-    let peak = points
-        .iter()
-        .copied()
-        .max_by(|a, b| a.upper.total_cmp(&b.upper))
-        .expect("non-empty grid");
-    let k_lower = if peak.upper > 0.0 {
-        1.0 / peak.upper
-    } else {
-        f64::INFINITY
-    };
-
-    let mut out = RobStab {
-        names: params.iter().map(|p| p.name.clone()).collect(),
-        k_lower,
-        k_upper: f64::INFINITY,
-        mu_upper_peak: peak.upper,
-        peak_frequency: peak.w,
-        critical_frequency: None,
-        delta: Vec::new(),
-        values: Vec::new(),
-        residual: f64::NAN,
-        nominal_rightmost: [right.re, right.im],
-        verification: None,
-        points,
-    };
-    if let Some((k, w, delta)) = best {
-        let m = ev.m(w)?;
-        out.residual = singular_residual(&m, &delta);
-        out.k_upper = k;
-        out.critical_frequency = Some(w);
-        out.values = params
-            .iter()
-            .zip(&delta)
-            .map(|(p, &d)| p.value(d))
-            .collect();
-        out.delta = delta;
-        out.verification = Some(verify(sys, params, &out, opts, rebuild)?);
-    }
-    Ok(out)
+    Ok(points)
 }
 
 fn check(sys: &DelaySs, params: &[UncertainReal], opts: &RobStabOptions) -> Result<()> {
@@ -456,6 +517,9 @@ fn check(sys: &DelaySs, params: &[UncertainReal], opts: &RobStabOptions) -> Resu
     }
     Ok(())
 }
+
+/// The smallest level β the certified path tries (k_lower ≤ 1/β = 10¹²).
+const MIN_LEVEL: f64 = 1e-12;
 
 /// The frequency (rad/s) from which a grid point stands for ω → ∞.
 const INFINITY_PROXY: f64 = 1e9;
@@ -891,6 +955,96 @@ fn verify(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use teleop_lti::{Ss, TimeDomain};
+
+    /// ẋ = −a x + p x with p = p₀ ± r: M(s) = a_p/(s + a − p₀) with a_p = r p₀, real μ
+    /// a_p/(a − p₀) at ω = 0 (M is real only there), so k* = (a − p₀)/a_p exactly.
+    fn first_order(a: f64, p0: f64, percent: f64) -> (DelaySs, UncertainReal) {
+        let p = UncertainReal::percent("p", p0, percent).unwrap();
+        let gb = DelaySs::from_ss(p.gain_block("x", "y").unwrap());
+        let plant = Ss::from_rows(
+            &[vec![-a]],
+            &[vec![1.0]],
+            &[vec![1.0]],
+            &[],
+            TimeDomain::Continuous,
+        )
+        .unwrap()
+        .with_input_names(&["y"])
+        .unwrap()
+        .with_output_names(&["x"])
+        .unwrap();
+        let mut ic = teleop_lti::DelayInterconnect::new();
+        ic.add(&gb);
+        ic.add(&plant);
+        (ic.build(&["w_p"], &["z_p"]).unwrap(), p)
+    }
+
+    #[test]
+    fn the_certified_margin_brackets_the_exact_one_within_the_level_margin() {
+        let (sys, p) = first_order(3.0, 1.0, 50.0);
+        let exact = (3.0 - 1.0) / 0.5;
+        let mut opts = RobStabOptions {
+            grid: vec![0.1, 1.0, 10.0],
+            ..RobStabOptions::default()
+        };
+        let r = robstab(&sys, std::slice::from_ref(&p), &opts).unwrap();
+        assert!(r.certified);
+        assert!(
+            r.k_lower <= exact && exact <= r.k_upper * (1.0 + 1e-9),
+            "{r:?}"
+        );
+        assert!(
+            r.k_lower >= exact / (1.0 + 2.0 * opts.cover_margin),
+            "{}",
+            r.k_lower
+        );
+        assert!((r.k_upper - exact).abs() < 1e-6 * exact, "{}", r.k_upper);
+        assert_eq!(r.critical_frequency, Some(0.0));
+        // the grid method (with its regularisation) is valid but not tighter here
+        opts.certify = false;
+        let g = robstab(&sys, &[p], &opts).unwrap();
+        assert!(!g.certified && g.k_lower <= exact);
+    }
+
+    /// A certified interval must not hide a peak between grid points: a lightly damped
+    /// resonance far from every grid frequency still bounds k_lower.
+    #[test]
+    fn a_resonance_between_grid_points_is_not_missed() {
+        // ẍ + 2ζω₀ẋ + ω₀²x = −f, f = p ẋ: p adds damping; 2ζω₀ + p < 0 destabilises at ω₀
+        let (z, w0) = (0.01, 7.3);
+        let p = UncertainReal::percent("p", 0.5, 20.0).unwrap();
+        let gb = DelaySs::from_ss(p.gain_block("v", "f").unwrap());
+        let plant = Ss::from_rows(
+            &[vec![0.0, 1.0], vec![-w0 * w0, -2.0 * z * w0]],
+            &[vec![0.0], vec![-1.0]],
+            &[vec![0.0, 1.0]],
+            &[],
+            TimeDomain::Continuous,
+        )
+        .unwrap()
+        .with_input_names(&["f"])
+        .unwrap()
+        .with_output_names(&["v"])
+        .unwrap();
+        let mut ic = teleop_lti::DelayInterconnect::new();
+        ic.add(&gb);
+        ic.add(&plant);
+        let sys = ic.build(&["w_p"], &["z_p"]).unwrap();
+        // damping 2ζω₀ + p(δ) = 0 at p = 0.5 + 0.1δ = −2ζω₀
+        let exact = (2.0 * z * w0 + 0.5) / 0.1;
+        let opts = RobStabOptions {
+            grid: vec![0.1, 1.0, 100.0], // nothing near ω₀ = 7.3
+            ..RobStabOptions::default()
+        };
+        let r = robstab(&sys, &[p], &opts).unwrap();
+        assert!(r.certified);
+        assert!(
+            r.k_lower <= exact * (1.0 + 1e-9) && exact <= r.k_upper * (1.0 + 1e-6),
+            "{r:?}"
+        );
+        assert!(r.k_lower >= exact / 1.03, "{} vs {exact}", r.k_lower);
+    }
 
     /// Regression: M(jω) of seed 000's novice parameters at high frequency is nearly lower
     /// triangular (the masses' channel is fed by the others, not back); its real μ is the
@@ -928,4 +1082,285 @@ mod tests {
         }
         assert!(fro(&b) <= fro(&m));
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Certified upper bound over all frequencies (delay-free loops; see the module docs).
+// ---------------------------------------------------------------------------------------------
+
+/// The state space of M(s) = C₁ (sI − A)⁻¹ B₁ + D₁₁ (the Δ channels of a delay-free loop).
+struct Cover {
+    a: Mat<C64>,
+    b1: Mat<C64>,
+    c1: Mat<C64>,
+    d11: Mat<C64>,
+}
+
+impl Cover {
+    fn new(sys: &DelaySs, n: usize) -> Cover {
+        let ss = sys.inner();
+        let cplx =
+            |m: &Mat<f64>, r: usize, c: usize| Mat::from_fn(r, c, |i, j| C64::new(m[(i, j)], 0.0));
+        let nx = ss.a().nrows();
+        let a = cplx(ss.a(), nx, nx);
+        Cover {
+            b1: Mat::from_fn(nx, n, |i, j| C64::new(ss.b()[(i, j)], 0.0)),
+            c1: Mat::from_fn(n, nx, |i, j| C64::new(ss.c()[(i, j)], 0.0)),
+            d11: Mat::from_fn(n, n, |i, j| C64::new(ss.d()[(i, j)], 0.0)),
+            a,
+        }
+    }
+
+    /// R₀ = (jωI − A)⁻¹ and M(jω) = C₁ R₀ B₁ + D₁₁.
+    fn at(&self, w: f64) -> Result<(Mat<C64>, Mat<C64>)> {
+        let nx = self.a.nrows();
+        let z = Mat::from_fn(nx, nx, |i, j| {
+            C64::new(0.0, if i == j { w } else { 0.0 }) - self.a[(i, j)]
+        });
+        let id = Mat::from_fn(nx, nx, |i, j| C64::new(if i == j { 1.0 } else { 0.0 }, 0.0));
+        let r0 = teleop_lti::linalg::solve_complex(z.as_ref(), id.as_ref(), "jwI - A")?;
+        let m = &self.c1 * &r0 * &self.b1 + &self.d11;
+        Ok((r0, m))
+    }
+}
+
+/// The outcome of [`interval_test`].
+struct IntervalTest {
+    /// μ̄ of the frequency-augmented matrix < 1: μ_Δ(M(jω)) < β on the whole interval.
+    pass: bool,
+    /// When it failed: the pointwise μ upper bound at the interval's centre frequency (the
+    /// interval test cannot certify a level below it, so the level must rise when it is
+    /// close).
+    centre: f64,
+    /// The centre frequency, rad/s (∞-proxy for θ = 0).
+    w: f64,
+}
+
+/// The blocks of Δ in the certified path: one real scalar per uncertain parameter. This is
+/// the one place that knows the structure of Δ; other block types (complex dynamic blocks)
+/// go here, with their channels after the real ones. The interval LFT of [`interval_test`]
+/// does not depend on Δ's structure — it only prepends the frequency's real scalars.
+fn delta_blocks(n: usize) -> Vec<Block> {
+    vec![Block::real(1); n]
+}
+
+/// A frequency interval of the branch and bound: ω ∈ [a, b], or (`inverse`) θ = 1/ω ∈ [a, b]
+/// (the tail up to ω = ∞ at θ = 0).
+#[derive(Debug, Clone, Copy)]
+struct Interval {
+    a: f64,
+    b: f64,
+    inverse: bool,
+}
+
+impl Interval {
+    fn halves(self) -> [Interval; 2] {
+        let m = if !self.inverse && self.a > 0.0 && self.b / self.a > 1.5 {
+            (self.a * self.b).sqrt()
+        } else {
+            0.5 * (self.a + self.b)
+        };
+        [Interval { b: m, ..self }, Interval { a: m, ..self }]
+    }
+    fn centre_w(self) -> f64 {
+        let c = 0.5 * (self.a + self.b);
+        if self.inverse {
+            1.0 / c
+        } else {
+            c
+        }
+    }
+    fn narrow(self) -> bool {
+        self.b - self.a <= 1e-9 * self.b.max(1e-3)
+    }
+}
+
+/// Whether μ_Δ(M(jω)) < β on the whole interval (Ferreres & Biannic 1998, frequency as a real
+/// parameter). With c the centre and h the half-width:
+///
+/// * ω ∈ [c − h, c + h], jω = jc + jhδ_f: R₀ = (jcI − A)⁻¹,
+///   `M̃ = [[−jh R₀, R₀B₁], [−jh C₁R₀, M(jc)]]`, and
+///   det(I − M̃ diag(δ_f I, Δ)) = det(I + jhδ_f R₀)·det(I − M(jω)Δ);
+/// * θ = 1/ω ∈ [c − h, c + h] (the tail, θ = 0 is ω = ∞): E = (I + jcA)⁻¹,
+///   `M̃ = [[−jh EA, EB₁], [−hc C₁EA − jh C₁, D₁₁ − jc C₁EB₁]]`, and
+///   det(I − M̃ diag(δ_f I, Δ)) = det(E)·det(I + jθA)·det(I − M(j/θ)Δ).
+///
+/// The first factors are nonzero because A is Hurwitz, so μ̄ < 1 of `M̃ diag(I, I/β)` for the
+/// structure diag(δ_f1, …, δ_fnx, δ₁, …, δ_n) of real scalars proves the claim (independent
+/// δ_fi contain the repeated δ_f I: a larger set, a valid bound, and diagonal scalings that
+/// keep the D,G optimisation fast).
+fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<IntervalTest> {
+    let n = cv.d11.nrows();
+    let nx = cv.a.nrows();
+    let c = 0.5 * (iv.a + iv.b);
+    let h = 0.5 * (iv.b - iv.a);
+    let jh = C64::new(0.0, -h);
+    let (p11, p12, p21, m0) = if iv.inverse {
+        let z = Mat::from_fn(nx, nx, |i, j| {
+            C64::new(if i == j { 1.0 } else { 0.0 }, 0.0) + C64::new(0.0, c) * cv.a[(i, j)]
+        });
+        let id = Mat::from_fn(nx, nx, |i, j| C64::new(if i == j { 1.0 } else { 0.0 }, 0.0));
+        let e = teleop_lti::linalg::solve_complex(z.as_ref(), id.as_ref(), "I + j theta A")?;
+        let ea = &e * &cv.a;
+        let eb = &e * &cv.b1;
+        let cea = &cv.c1 * &ea;
+        let ceb = &cv.c1 * &eb;
+        let p11 = Mat::from_fn(nx, nx, |i, j| ea[(i, j)] * jh);
+        let p21 = Mat::from_fn(n, nx, |i, j| cea[(i, j)] * (-h * c) + cv.c1[(i, j)] * jh);
+        let m0 = Mat::from_fn(n, n, |i, j| cv.d11[(i, j)] - C64::new(0.0, c) * ceb[(i, j)]);
+        (p11, eb, p21, m0)
+    } else {
+        let (r0, m0) = cv.at(c)?;
+        let p12 = &r0 * &cv.b1;
+        let cr = &cv.c1 * &r0;
+        let p11 = Mat::from_fn(nx, nx, |i, j| r0[(i, j)] * jh);
+        let p21 = Mat::from_fn(n, nx, |i, j| cr[(i, j)] * jh);
+        (p11, p12, p21, m0)
+    };
+    let big = Mat::from_fn(nx + n, nx + n, |i, j| match (i < nx, j < nx) {
+        (true, true) => p11[(i, j)],
+        (true, false) => p12[(i, j - nx)] / beta,
+        (false, true) => p21[(i - nx, j)],
+        (false, false) => m0[(i - nx, j - nx)] / beta,
+    });
+    // a diagonal similarity commutes with the structure
+    let t = balance_diag(&big);
+    let big = Mat::from_fn(nx + n, nx + n, |i, j| big[(i, j)] * (t[i] / t[j]));
+    let mut blocks = vec![Block::real(1); nx];
+    blocks.extend(delta_blocks(n));
+    let s = BlockStructure::new(blocks)?;
+    // the Osborne-balanced bound alone is a valid (looser) bound: enough far below the level
+    let quick = MuOptions {
+        optimise_upper: false,
+        ..mu.clone()
+    };
+    let pass = upper_bound(big.as_ref(), &s, &quick)?.value < 1.0
+        || upper_bound(big.as_ref(), &s, mu)?.value < 1.0;
+    if pass {
+        return Ok(IntervalTest {
+            pass: true,
+            centre: f64::NAN,
+            w: f64::NAN,
+        });
+    }
+    // the bound at the centre itself
+    let real_s = BlockStructure::new(delta_blocks(n))?;
+    let centre = upper_of(&m0, 0.0, &real_s, mu)?;
+    let w = if iv.inverse {
+        if c > 0.0 {
+            1.0 / c
+        } else {
+            INFINITY_PROXY
+        }
+    } else {
+        c
+    };
+    Ok(IntervalTest {
+        pass: false,
+        centre,
+        w,
+    })
+}
+
+/// The certified sup over ω ∈ [0, ∞] of the μ upper bound (module docs): branch and bound on
+/// frequency intervals — [0, ω_min], log-spaced pieces of the grid's range, and θ = 1/ω ∈
+/// [0, 1/ω_max] for the tail — at the level β = (1 + ρ)/k_upper, raised where an interval's
+/// μ lower bound reaches it; failed intervals are halved. Returns the certified intervals'
+/// centres with the level each was certified at, the final level with the frequency where it
+/// was last raised (the critical frequency of `best` if never).
+fn certified_upper(
+    sys: &DelaySs,
+    n: usize,
+    grid: &[f64],
+    best: Option<&(f64, f64, Vec<f64>)>,
+    opts: &RobStabOptions,
+) -> Result<(Vec<MuUpperPoint>, MuUpperPoint)> {
+    let k_upper = best.map(|b| b.0);
+    let cv = Cover::new(sys, n);
+    let rho = opts.cover_margin;
+    let mut beta = k_upper
+        .filter(|k| k.is_finite() && *k > 0.0)
+        .map_or(0.0, |k| (1.0 + rho) / k);
+    let wmin = grid.iter().cloned().fold(f64::INFINITY, f64::min);
+    let wmax = grid.iter().cloned().fold(0.0, f64::max);
+    let mut todo: Vec<Interval> = vec![Interval {
+        a: 0.0,
+        b: wmin,
+        inverse: false,
+    }];
+    let pieces = opts.cover_pieces.max(1);
+    for i in 0..pieces {
+        let f = |k: usize| wmin * (wmax / wmin).powf(k as f64 / pieces as f64);
+        if f(i + 1) > f(i) {
+            todo.push(Interval {
+                a: f(i),
+                b: f(i + 1),
+                inverse: false,
+            });
+        }
+    }
+    todo.push(Interval {
+        a: 0.0,
+        b: 1.0 / wmax,
+        inverse: true,
+    });
+    let mut done: Vec<MuUpperPoint> = Vec::new();
+    let mut peak_w = f64::NAN;
+    if beta == 0.0 {
+        // no destabilising perturbation known: start from the bound at the grid's points
+        let real_s = BlockStructure::new(vec![Block::real(1); n])?;
+        let pts: Vec<f64> = grid
+            .par_iter()
+            .map(|&w| -> Result<f64> { upper_of(&cv.at(w)?.1, 0.0, &real_s, &opts.mu) })
+            .collect::<Result<Vec<_>>>()?;
+        beta = pts.iter().cloned().fold(0.0, f64::max) * (1.0 + rho);
+    }
+    // μ ≡ 0 on the grid (e.g. no feedback through the parameters): certify a tiny level,
+    // k_lower = 10¹² (the tests divide by β)
+    beta = beta.max(MIN_LEVEL);
+    let mut rounds = 0usize;
+    while !todo.is_empty() {
+        rounds += 1;
+        let tests: Vec<IntervalTest> = todo
+            .par_iter()
+            .map(|&iv| interval_test(&cv, iv, beta, &opts.mu))
+            .collect::<Result<Vec<_>>>()?;
+        let mut next = Vec::new();
+        let mut raised = beta;
+        for (&iv, t) in todo.iter().zip(&tests) {
+            if t.pass {
+                done.push(MuUpperPoint {
+                    w: iv.centre_w(),
+                    upper: beta,
+                });
+                continue;
+            }
+            let narrow = iv.narrow() || rounds > opts.cover_budget;
+            if t.centre * (1.0 + 0.5 * rho) >= beta || narrow {
+                // the level is (nearly) reached at the centre itself: raise it; the sup of
+                // the pointwise bound is then within 1 + ρ of the level
+                let to = (t.centre * (1.0 + rho)).max(beta * (1.0 + 0.5 * rho));
+                if to > raised {
+                    raised = to;
+                    peak_w = t.w;
+                }
+                next.push(iv);
+            } else {
+                next.extend(iv.halves());
+            }
+        }
+        beta = raised;
+        todo = next;
+    }
+    if peak_w.is_nan() {
+        // never raised: the level is (1 + ρ)/k_upper, reached at the critical frequency
+        peak_w = best.map_or_else(|| done.first().map_or(0.0, |p| p.w), |b| b.1);
+    }
+    Ok((
+        done,
+        MuUpperPoint {
+            w: peak_w,
+            upper: beta,
+        },
+    ))
 }
