@@ -95,6 +95,6 @@ fn bad_dynamic_blocks_exit_2_naming_the_key() {
         ],
         None,
         2,
-        &["no dynamic block"],
+        &["--group", "no dynamic block"],
     );
 }

@@ -404,10 +404,25 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
     Ok(render(&name, &s, &t, &opts))
 }
 
-/// The `--group` error for a group none of whose parameters the scenario declares uncertain
-/// (the flag's fault, not the file's).
+/// The `--group` error for a group none of whose parameters (for `dynamic`: blocks) the
+/// scenario declares uncertain (the flag's fault, not the file's).
 fn check_group_has_parameters(name: &str, s: &Scenario, g: &str) -> Result<()> {
-    use teleop_model::uncertainty::{parameter, uncertain_parameters};
+    use teleop_model::uncertainty::{parameter, uncertain_dynamics, uncertain_parameters};
+    if g == "dynamic" {
+        if uncertain_dynamics(s)
+            .map_err(|e| InputError::new(name, e))?
+            .is_empty()
+        {
+            return Err(InputError::new(
+                "--group",
+                format!(
+                    "\"dynamic\": {name} declares no dynamic block ([uncertainty.dynamic.<name>])"
+                ),
+            )
+            .into());
+        }
+        return Ok(());
+    }
     let all = uncertain_parameters(s).map_err(|e| InputError::new(name, e))?;
     if all
         .iter()
