@@ -38,8 +38,11 @@
 //! [`FreqResp::new`] is the Hessenberg path only. Exactness is kept point by point: each
 //! modal evaluation carries a first-order error estimate (`Modal` documents the bound) and is
 //! handed to the Hessenberg kernel when the estimate exceeds 1e-8 ‖G‖ or the point lies within
-//! `64 n ε κ_F` (relative) of an eigenvalue, which by Bauer–Fike covers every point the
-//! Hessenberg kernel rejects as singular: at and near poles the results, including
+//! `64 n ε κ_F` (relative) of an eigenvalue of a 1×1 block, or where an upper bound of a merged
+//! block's resolvent norm (by its comparison matrix) times that threshold reaches ½ — which
+//! by Bauer–Fike covers every point the Hessenberg kernel rejects as singular (a merged,
+//! clustered or defective block is nearly singular well away from its diagonal, hence the
+//! resolvent test there): at and near poles the results, including
 //! [`LtiError::Singular`](crate::LtiError::Singular), are those of the Hessenberg path. The
 //! tests compare the two paths to 1e-10 relative on random, lightly damped, stiff, defective,
 //! integrating and sampled systems.
@@ -1019,9 +1022,12 @@ struct MergedBlock {
 /// point (with `‖·‖₁` of the resolvents, one multiply–add per eigenvalue), and the point is
 /// answered here only when it is at most `MODAL_NOISE = 1e-8 · ‖G(s)‖_F`; otherwise, and at
 /// points closer to an eigenvalue than `θ (‖T‖_F + |s|₁)`, `θ = 64 n ε κ_F`, the Hessenberg
-/// kernel answers. By the Bauer–Fike theorem every point that kernel rejects as singular
-/// (`σ_min(sI − A) ≤ 2 n ε` scale) lies within `κ₂ · 2 n ε` scale of an eigenvalue, so at and
-/// near poles the behaviour (including [`LtiError::Singular`]) is exactly that of
+/// kernel answers; for a merged block the test is `θ (‖T‖_F + |s|₁) · √b ‖𝓜(sI − T_k)⁻¹ e‖∞
+/// ≥ ½`, an upper bound of its resolvent norm by the comparison matrix 𝓜 (Higham 2002, §8.3),
+/// since such a block is nearly singular far from its diagonal. By the Bauer–Fike theorem
+/// (per block: a perturbation E makes a block singular only if ‖E‖ ‖(sI − T_k)⁻¹‖ ≥ 1) every
+/// point that kernel rejects as singular (`σ_min(sI − A) ≤ 2 n ε` scale) is handed over, so
+/// at and near poles the behaviour (including [`LtiError::Singular`]) is exactly that of
 /// [`FreqResp::new`]. The estimate is pessimistic by orders of magnitude: the measured
 /// agreement with the Hessenberg path is 1e-14…3e-13 relative on random and benchmark systems
 /// with κ_F up to 5·10³ (tests `modal_tests`).
@@ -1051,6 +1057,7 @@ struct Modal {
     r_im: Vec<f64>,
     acc: Vec<C64>,
     x: Mat<C64>,
+    ybuf: Vec<f64>,
 }
 
 impl Modal {
@@ -1191,6 +1198,7 @@ impl Modal {
             isa: Isa::detect(),
             acc: vec![C64::new(0.0, 0.0); pm],
             x: Mat::zeros(0, 0),
+            ybuf: Vec::new(),
         };
         let mut kk = 0;
         let mut xmax = 0;
@@ -1227,6 +1235,7 @@ impl Modal {
             }
         }
         md.x = Mat::zeros(xmax, m);
+        md.ybuf = vec![0.0; xmax];
         Some(md)
     }
 
@@ -1333,6 +1342,30 @@ impl Modal {
                     self.x[(r, j)] = v * recip(piv);
                 }
             }
+            // an upper bound of ‖(sI − T_k)⁻¹‖₂: for the triangular U = sI − T_k, |U⁻¹| ≤
+            // 𝓜(U)⁻¹ entrywise, 𝓜(U) the comparison matrix (|u_rr| on the diagonal, −|u_rc|
+            // off it; Higham 2002, *Accuracy and Stability of Numerical Algorithms*, §8.3), so
+            // ‖U⁻¹‖∞ ≤ ‖𝓜(U)⁻¹ e‖∞ by one back substitution, and ‖·‖₂ ≤ √b ‖·‖∞. A merged
+            // (clustered or defective) block is nearly singular well away from its diagonal,
+            // where the 1×1 distance test alone would not see it.
+            let mut y_max: f64 = 0.0;
+            for r in (0..b).rev() {
+                let mut v = 1.0;
+                for c in r + 1..b {
+                    v += blk.t[(r, c)].norm() * self.ybuf[c];
+                }
+                let y = v / (s - blk.t[(r, r)]).norm();
+                self.ybuf[r] = y;
+                y_max = y_max.max(y);
+            }
+            let rn_up = (b as f64).sqrt() * y_max.max(1.0 / min_piv);
+            if rn_up.is_nan() || thr * rn_up >= 0.5 {
+                // within reach of a perturbation of the size the Hessenberg kernel's pivot
+                // test allows: hand the point over, so `Singular` is decided as there
+                return false;
+            }
+            // the rounding estimate uses ‖(sI − T_k)⁻¹‖ ≥ max(‖X‖_F / ‖B̃_k‖_F, 1 / min
+            // pivot) (an estimate, like the 1×1 terms: 𝓜(U)⁻¹ is far too pessimistic there)
             let mut xn = 0.0;
             for j in 0..m {
                 for r in 0..b {
@@ -1340,7 +1373,6 @@ impl Modal {
                 }
             }
             let bn = blk.b.norm_l2();
-            // ‖(sI − T_k)⁻¹‖ ≥ max(‖X‖_F / ‖B̃_k‖_F, 1 / min pivot), used as its estimate
             let mut rn = 1.0 / min_piv;
             if bn > 0.0 {
                 rn = rn.max(xn.sqrt() / bn);
@@ -2275,6 +2307,31 @@ mod modal_tests {
         .unwrap();
         let (e, _) = compare(&sys, &grid(1e-3, 1e3, 150));
         assert!(e < 1e-10, "{e:e}");
+        // points approaching the defective eigenvalue −0.5 off the axis: the merged block is
+        // nearly singular far from its diagonal, so the modal path must hand over wherever
+        // the Hessenberg kernel says `Singular`, and agree where it answers
+        let mut fast = FreqResp::for_points(&sys, usize::MAX / 64).unwrap();
+        assert!(fast.is_modal(), "the Jordan block is merged, not refused");
+        assert!(fast.modal_blocks().unwrap().contains(&6));
+        let mut slow = FreqResp::new(&sys).unwrap();
+        let (mut gf, mut gs) = (fast.new_output(), slow.new_output());
+        let mut singular = 0;
+        for k in 0..=40 {
+            let s = C64::new(-0.5, 0.0) + C64::from_polar(10f64.powf(-(k as f64) * 0.4), 0.7);
+            let rs = slow.eval_into(s, &mut gs);
+            let rf = fast.eval_into(s, &mut gf);
+            assert_eq!(rs.is_ok(), rf.is_ok(), "s = {s}");
+            if rs.is_ok() {
+                let e = rel_err(&gf, &gs);
+                assert!(e < 1e-6, "s = {s}: {e:e}");
+            } else {
+                singular += 1;
+            }
+        }
+        assert!(
+            singular > 0,
+            "the sweep reaches the Hessenberg kernel's singular zone"
+        );
     }
 
     #[test]

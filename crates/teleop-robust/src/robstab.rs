@@ -96,8 +96,9 @@ pub struct RobStabOptions {
     /// Relative margin ρ of the interval certificates: each interval is certified at a level
     /// β ≥ (1 + ρ)·(the bound at its centre) (the price ρ in k_lower buys wider intervals).
     pub cover_margin: f64,
-    /// Rounds of interval halving after which the failing intervals raise the level by the
-    /// factor 1 + ρ instead of being halved again.
+    /// Rounds of interval halving after which the failing intervals raise the level by at
+    /// least the factor 1 + ρ/2 per round instead of being halved again (after three times
+    /// as many rounds the certificate is given up and the grid bound reported, uncertified).
     pub cover_budget: usize,
     /// Initial intervals of the branch and bound between the grid's lowest and highest
     /// frequency (log-spaced; [0, ω_min] and the tail [ω_max, ∞] come on top).
@@ -184,7 +185,7 @@ pub struct RobStab {
     /// The substitution check of δ*.
     pub verification: Option<Verification>,
     /// The upper bound at every evaluated frequency, sorted (with certification: the centres
-    /// of the certified intervals and the bound their scalings give there).
+    /// of the certified intervals and the level β each was certified at).
     pub points: Vec<MuUpperPoint>,
     /// Whether k_lower is certified for every ω ∈ [0, ∞] (interval certificates, module docs)
     /// rather than over the evaluated frequencies only.
@@ -317,8 +318,14 @@ pub fn robstab_with(
             best = Some(refined);
         }
     }
-    let (mut points, peak, certified) = if opts.certify && sys.ndelays() == 0 {
-        let (points, peak) = certified_upper(sys, n, &opts.grid, best.as_ref(), opts)?;
+    // the interval LFT is of C(jωI − A)⁻¹B: continuous-time, delay-free loops only; a cover
+    // that does not finish within its round limit falls back to the grid (uncertified)
+    let cover = if opts.certify && sys.ndelays() == 0 && sys.domain().is_continuous() {
+        certified_upper(sys, n, &opts.grid, best.as_ref(), opts)?
+    } else {
+        None
+    };
+    let (mut points, peak, certified) = if let Some((points, peak)) = cover {
         (points, peak, true)
     } else {
         let points = grid_upper(sys, n, &grid, wmax, &best, &mut ev, opts)?;
@@ -1234,8 +1241,10 @@ fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<
         optimise_upper: false,
         ..mu.clone()
     };
-    let pass = upper_bound(big.as_ref(), &s, &quick)?.value < 1.0
-        || upper_bound(big.as_ref(), &s, mu)?.value < 1.0;
+    // below 1 by a margin for the rounding in forming R₀ = (jcI − A)⁻¹ and the blocks (floating
+    // point, not interval arithmetic: the certificate is to working precision)
+    let pass = upper_bound(big.as_ref(), &s, &quick)?.value < PASS_LEVEL
+        || upper_bound(big.as_ref(), &s, mu)?.value < PASS_LEVEL;
     if pass {
         return Ok(IntervalTest {
             pass: true,
@@ -1264,8 +1273,10 @@ fn interval_test(cv: &Cover, iv: Interval, beta: f64, mu: &MuOptions) -> Result<
 
 /// The certified sup over ω ∈ [0, ∞] of the μ upper bound (module docs): branch and bound on
 /// frequency intervals — [0, ω_min], log-spaced pieces of the grid's range, and θ = 1/ω ∈
-/// [0, 1/ω_max] for the tail — at the level β = (1 + ρ)/k_upper, raised where an interval's
-/// μ lower bound reaches it; failed intervals are halved. Returns the certified intervals'
+/// [0, 1/ω_max] for the tail — at the level β = (1 + ρ)/k_upper, raised where the pointwise
+/// μ upper bound at a failed interval's centre comes within ρ/2 of it (and, past the budget,
+/// by at least 1 + ρ/2 per round); other failed intervals are halved. `None` when the cover
+/// does not finish within its round limit. Returns the certified intervals'
 /// centres with the level each was certified at, the final level with the frequency where it
 /// was last raised (the critical frequency of `best` if never).
 fn certified_upper(
@@ -1274,7 +1285,7 @@ fn certified_upper(
     grid: &[f64],
     best: Option<&(f64, f64, Vec<f64>)>,
     opts: &RobStabOptions,
-) -> Result<(Vec<MuUpperPoint>, MuUpperPoint)> {
+) -> Result<Option<(Vec<MuUpperPoint>, MuUpperPoint)>> {
     let k_upper = best.map(|b| b.0);
     let cv = Cover::new(sys, n);
     let rho = opts.cover_margin;
@@ -1290,7 +1301,15 @@ fn certified_upper(
     }];
     let pieces = opts.cover_pieces.max(1);
     for i in 0..pieces {
-        let f = |k: usize| wmin * (wmax / wmin).powf(k as f64 / pieces as f64);
+        // the last piece ends at ω_max exactly, where the tail θ ≤ 1/ω_max (widened by a
+        // relative 1e-12) takes over, so no frequency falls between them
+        let f = |k: usize| {
+            if k == pieces {
+                wmax
+            } else {
+                wmin * (wmax / wmin).powf(k as f64 / pieces as f64)
+            }
+        };
         if f(i + 1) > f(i) {
             todo.push(Interval {
                 a: f(i),
@@ -1301,7 +1320,7 @@ fn certified_upper(
     }
     todo.push(Interval {
         a: 0.0,
-        b: 1.0 / wmax,
+        b: (1.0 / wmax) * (1.0 + 1e-12),
         inverse: true,
     });
     let mut done: Vec<MuUpperPoint> = Vec::new();
@@ -1321,6 +1340,12 @@ fn certified_upper(
     let mut rounds = 0usize;
     while !todo.is_empty() {
         rounds += 1;
+        if rounds > MAX_COVER_ROUNDS_FACTOR * opts.cover_budget + MAX_COVER_ROUNDS_FACTOR {
+            // after the budget intervals are no longer halved and only the level rises; an
+            // interval whose frequency block alone keeps the bound ≥ 1 never passes: give up
+            // on the certificate rather than loop
+            return Ok(None);
+        }
         let tests: Vec<IntervalTest> = todo
             .par_iter()
             .map(|&iv| interval_test(&cv, iv, beta, &opts.mu))
@@ -1356,11 +1381,19 @@ fn certified_upper(
         // never raised: the level is (1 + ρ)/k_upper, reached at the critical frequency
         peak_w = best.map_or_else(|| done.first().map_or(0.0, |p| p.w), |b| b.1);
     }
-    Ok((
+    Ok(Some((
         done,
         MuUpperPoint {
             w: peak_w,
             upper: beta,
         },
-    ))
+    )))
 }
+
+/// An interval passes when the bound of its scaled LFT is below this (1 less a margin for the
+/// rounding in forming it).
+const PASS_LEVEL: f64 = 1.0 - 1e-9;
+
+/// The cover's round limit, as a multiple of [`RobStabOptions::cover_budget`] (plus the same
+/// number): past it [`certified_upper`] gives up and the grid bound is reported, uncertified.
+const MAX_COVER_ROUNDS_FACTOR: usize = 3;

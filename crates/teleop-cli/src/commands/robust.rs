@@ -283,26 +283,33 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
         ));
     }
     text.push_str(&crate::commands::robust_dynamic::dynamic_text(t));
-    let all_certified = t
-        .group_margins
+    let margins: Vec<&Margin> = t.group_margins.iter().chain(&t.single_margins).collect();
+    let uncertified: Vec<&str> = margins
         .iter()
-        .chain(&t.single_margins)
-        .all(|m| m.result.certified);
-    text.push_str(&if all_certified {
-        format!(
-            "mu upper bound: mixed D,G scalings, certified on every frequency interval of [0, inf] \
-             (frequency as a real parameter, branch and bound from {} grid frequencies, level \
-             margin {}%)\n",
-            opts.grid.len(),
-            num(100.0 * opts.cover_margin)
-        )
+        .filter(|m| !m.result.certified)
+        .map(|m| m.label.as_str())
+        .collect();
+    let certified_text = format!(
+        "mu upper bound: mixed D,G scalings, certified on every frequency interval of [0, inf] \
+         (frequency as a real parameter, branch and bound from {} grid frequencies, level \
+         margin {}%)",
+        opts.grid.len(),
+        num(100.0 * opts.cover_margin)
+    );
+    let grid_text = format!(
+        "mixed D,G scalings with complex regularisation eps = {}; {} grid frequencies plus w = \
+         0, natural frequencies, w -> inf proxies, refinement (over the evaluated frequencies)",
+        num(opts.regularisation),
+        opts.grid.len()
+    );
+    text.push_str(&if uncertified.is_empty() {
+        format!("{certified_text}\n")
+    } else if uncertified.len() == margins.len() {
+        format!("mu upper bound: {grid_text}\n")
     } else {
         format!(
-            "mu upper bound: mixed D,G scalings with complex regularisation eps = {}; {} grid \
-             frequencies plus w = 0, natural frequencies, w -> inf proxies, refinement (over \
-             the evaluated frequencies)\n",
-            num(opts.regularisation),
-            opts.grid.len()
+            "{certified_text}; except for {}: {grid_text}\n",
+            uncertified.join(", ")
         )
     });
     let groups: Vec<&str> = t.groups.iter().map(|g: &ParamGroup| g.name()).collect();
