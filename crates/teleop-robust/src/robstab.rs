@@ -67,6 +67,7 @@
 use crate::blocks::{Block, BlockStructure};
 use crate::error::{Result, RobustError};
 use crate::mu::{lower_bound, upper_bound, MuOptions};
+use crate::sweep::sort_dedup;
 use crate::uncertain::{close_real, UncertainReal};
 use faer::Mat;
 use num_complex::Complex64 as C64;
@@ -246,20 +247,7 @@ pub fn robstab_with(
         });
     }
     // the grid: given, plus 0 and the natural frequencies of the delay-free loop
-    let mut grid: Vec<f64> = opts.grid.clone();
-    let wmax = grid.iter().cloned().fold(0.0, f64::max);
-    let wmin = grid.iter().cloned().fold(f64::INFINITY, f64::min);
-    grid.push(0.0);
-    if let Ok(free) = sys.delay_free_loop() {
-        for p in free.poles().unwrap_or_default() {
-            for c in [p.norm(), p.im.abs()] {
-                if c >= wmin && c <= wmax {
-                    grid.push(c);
-                }
-            }
-        }
-    }
-    sort_dedup(&mut grid);
+    let (mut grid, wmax) = crate::sweep::loop_grid(sys, &opts.grid);
     // ω → ∞: M(jω) tends to the loop's feedthrough from w to z (the LFT becomes ill-posed
     // when a parameter reaches a value such as a zero mass); a large frequency stands for it
     let w_inf = INFINITY_PROXY.max(1e7 * wmax);
@@ -549,11 +537,6 @@ impl Eval {
         self.ws.freq_into(w, &mut self.out)?;
         Ok(self.out.as_ref().submatrix(0, 0, self.n, self.n).to_owned())
     }
-}
-
-fn sort_dedup(v: &mut Vec<f64>) {
-    v.sort_by(f64::total_cmp);
-    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-300));
 }
 
 fn fro(m: &Mat<C64>) -> f64 {
