@@ -854,22 +854,13 @@ fn pattern_search(
     Ok(best)
 }
 
-/// σ_min(I − M diag(δ)) / max(1, σ̄(M diag(δ))).
+/// σ_min(I − M diag(δ)) / max(1, σ̄(M diag(δ))) ([`crate::sweep::singular_residual`]).
 fn singular_residual(m: &Mat<C64>, delta: &[f64]) -> f64 {
     let n = m.nrows();
-    let md = Mat::from_fn(n, n, |i, j| m[(i, j)] * delta[j]);
-    let imd = Mat::from_fn(n, n, |i, j| {
-        C64::new(if i == j { 1.0 } else { 0.0 }, 0.0) - md[(i, j)]
+    let d = Mat::from_fn(n, n, |i, j| {
+        C64::new(if i == j { delta[i] } else { 0.0 }, 0.0)
     });
-    let smin = imd
-        .singular_values()
-        .map(|v| v.into_iter().fold(f64::INFINITY, f64::min))
-        .unwrap_or(f64::NAN);
-    let smax = md
-        .singular_values()
-        .map(|v| v.into_iter().fold(0.0, f64::max))
-        .unwrap_or(f64::NAN);
-    smin / smax.max(1.0)
+    crate::sweep::singular_residual(m, &d)
 }
 
 fn verify(
