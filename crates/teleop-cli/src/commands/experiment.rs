@@ -155,7 +155,7 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
             return Err(InputError::new(
                 flag,
                 format!(
-                    "experiment {} draws no random numbers; only {} take --runs and --seed",
+                    "experiment {} draws no random numbers; --runs and --seed are for {}",
                     entry.name,
                     random.join(", ")
                 ),
