@@ -235,17 +235,7 @@ pub fn robstab_with(
     let n = params.len();
     check(sys, params, opts)?;
     // nominal stability first
-    let nominal = sys.loop_spectrum(&opts.spectrum)?;
-    let right = nominal
-        .rightmost()
-        .map(|r| r.s)
-        .unwrap_or(C64::new(f64::NEG_INFINITY, 0.0));
-    if nominal.verdict != Stability::Stable {
-        return Err(RobustError::NominalUnstable {
-            re: right.re,
-            im: right.im,
-        });
-    }
+    let right = crate::sweep::stable_nominal(sys, &opts.spectrum)?;
     // the grid: given, plus 0 and the natural frequencies of the delay-free loop
     let (mut grid, wmax) = crate::sweep::loop_grid(sys, &opts.grid);
     // ω → ∞: M(jω) tends to the loop's feedthrough from w to z (the LFT becomes ill-posed
