@@ -12,6 +12,7 @@
 pub mod domain;
 pub mod error;
 pub mod linalg;
+pub mod message;
 pub mod poly;
 pub mod ss;
 pub mod tf;
