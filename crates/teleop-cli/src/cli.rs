@@ -1,4 +1,4 @@
-//! Command-line arguments (clap derive). The layout is the CLI contract of issue 2 §3: other
+//! Command-line arguments (clap derive). The layout is the CLI contract (docs/README.md): other
 //! tools script against it, so names and JSON shapes stay stable.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -119,8 +119,9 @@ pub enum Command {
         SCENARIO is a QC scenario file (docs/commands/qc.md, examples/qc_phantom.toml); \
         --case-study runs seed 003 section IV (Table III, the PHANTOM, gear ratios 0.1-10, \
         4 x 10 x 10 cells). --out DIR keeps one JSON file per cell and resumes from it; \
-        `touch DIR/STOP` stops after the running cells (Ctrl-C stops at once, the finished \
-        cells are kept). --plots DIR writes the heatmaps of Figs 6-9.\n\n\
+        `touch DIR/STOP`, Ctrl-C or SIGTERM stops after the running cells (a second signal \
+        stops at once; the finished cells are kept). --plots DIR writes the heatmaps of Figs \
+        6-9.\n\n\
         JSON: {\"best_force\": [{\"config\", \"q\", \"nm\", \"ns\"}], \"best_position\", \
         \"cells\": [{\"config\", \"nm\", \"ns\", \"type\", \"q_force\", \"q_position\", \
         \"q_force_normalised\", ...}], \"interrupted\", ...}. Exit codes: 0 done (also when \
@@ -136,9 +137,11 @@ pub enum Command {
         (seed 002 §6) and the others registered.\n\n\
         --quick runs a short version of the protocol; --csv DIR writes each table as \
         DIR/NAME_TABLE.csv; --runs N and --seed set Monte Carlo experiments; --time-limit S \
-        stops between runs after S seconds and reports the runs done, marked interrupted. A \
-        progress bar is drawn on stderr when it is a terminal.\n\n\
-        JSON: {\"name\", \"title\", \"engine\", \"parameters\": [[name, value], ..], \
+        stops between runs after S seconds and reports the runs done, marked interrupted \
+        (Ctrl-C or SIGTERM does the same; a second signal stops at once). A progress bar is \
+        drawn on stderr when it is a terminal; --progress writes progress lines when it is not.\n\n\
+        JSON: {\"name\", \"title\", \"engine\", \"parameters\": [{\"name\", \"description\", \
+        \"values\": [{\"name\", \"value\", \"unit\"}]}, ..], \
         \"tables\": [{\"id\", \"title\", \"columns\", \"rows\"}], \"notes\", \
         \"interrupted\"}; cells are numbers in the unit of their column or texts such as \
         \"unstable\".\n\n\
@@ -162,6 +165,36 @@ pub enum Command {
         \"single\": [...], \"average_all_percent\", ...}. Exit 2 for a bad scenario or option."
     )]
     Robust(crate::commands::robust::RobustArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell)
+    #[command(
+        long_about = "Print the completion script of teleop for SHELL on stdout, e.g. \
+        `teleop completions bash > ~/.local/share/bash-completion/completions/teleop` or \
+        `teleop completions zsh > ~/.zfunc/_teleop` (docs/README.md)."
+    )]
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff) of teleop or of one of its commands
+    #[command(
+        long_about = "Print the manual page of teleop in roff on stdout, e.g. \
+        `teleop man > teleop.1 && man ./teleop.1`; `teleop man analyze` prints that of one \
+        command (`teleop man lti norm` of a subcommand)."
+    )]
+    Man(ManArgs),
+}
+
+/// `teleop completions`.
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell to complete in
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// `teleop man`.
+#[derive(Debug, Args)]
+pub struct ManArgs {
+    /// The command whose page to print (e.g. `analyze`, `lti norm`); the whole program without
+    #[arg(value_name = "COMMAND")]
+    pub command: Vec<String>,
 }
 
 /// `teleop lti` subcommands.

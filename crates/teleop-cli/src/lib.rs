@@ -1,6 +1,6 @@
 //! # teleop-cli — the `teleop` command-line program
 //!
-//! A thin layer over the libraries (STYLE.md point 1): [`cli`] declares the arguments,
+//! A thin layer over the libraries: [`cli`] declares the arguments,
 //! [`sysfile`] reads and writes system files, [`commands`] turns arguments into library calls and
 //! lays out results as JSON or text ([`render`]). `main.rs` maps errors to exit codes: 2 for
 //! [`error::InputError`] (bad input), 1 for anything else (a failed computation).
@@ -11,6 +11,10 @@ pub mod commands;
 pub mod error;
 pub mod grid;
 pub mod heatmap;
+pub mod interrupt;
+pub mod manual;
+pub mod outdir;
+pub mod progress;
 pub mod render;
 pub mod svg;
 pub mod sysfile;
@@ -43,7 +47,7 @@ fn source_of(cli: &Cli) -> Option<&str> {
         Command::Identify(commands::identify::IdentifyCommand::Greybox(a)) => &a.log,
         Command::Mu(a) => &a.matrix,
         Command::Qc(a) => a.scenario.as_deref()?,
-        Command::Experiment(_) => return None,
+        Command::Experiment(_) | Command::Completions(_) | Command::Man(_) => return None,
         Command::Robust(a) => &a.file,
     };
     Some(if path == "-" {
@@ -85,6 +89,8 @@ fn run_command(cli: &Cli) -> anyhow::Result<String> {
         Command::Qc(a) => (commands::qc::qc(a)?, a.json),
         Command::Experiment(a) => (commands::experiment::run(a)?, a.json),
         Command::Robust(a) => (commands::robust::robust(a)?, a.json),
+        Command::Completions(a) => return Ok(manual::completions(a.shell)),
+        Command::Man(a) => return Ok(manual::man(&a.command)?),
     };
     Ok(if json {
         // one place for every command: no -0.0 in the JSON contract

@@ -45,6 +45,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    teleop_cli::interrupt::install();
     match teleop_cli::run(&cli) {
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();

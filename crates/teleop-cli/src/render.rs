@@ -1,5 +1,5 @@
 //! Text layout for people: numbers, complex numbers, tables; and the JSON form of complex
-//! numbers (`[re, im]`, ARCHITECTURE.md conventions).
+//! numbers (`[re, im]`, as in docs/lti.md).
 
 use teleop_lti::Complex64;
 
@@ -52,6 +52,17 @@ pub fn count(n: usize, noun: &str) -> String {
 /// JSON form of a complex number.
 pub fn cjson(z: Complex64) -> [f64; 2] {
     [z.re, z.im]
+}
+
+/// The unit of a hybrid parameter of `[f_h; −v_s] = H [v_h; f_e]` (seed 000 eq. (14)), for a
+/// column header: `h11` is an impedance (N s/m), `h22` an admittance (m/(N s)), `h12` and `h21`
+/// ratios of forces and of velocities (`-`).
+pub fn hybrid_unit(name: &str) -> &'static str {
+    match name {
+        "h11" => "N s/m",
+        "h22" => "m/(N s)",
+        _ => "-",
+    }
 }
 
 /// A table with right-aligned columns under a header row.

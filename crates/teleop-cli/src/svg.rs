@@ -305,18 +305,11 @@ pub fn write_plots(
     dir: &std::path::Path,
     plots: Vec<(String, Plot)>,
 ) -> anyhow::Result<Vec<String>> {
-    use anyhow::Context;
-    std::fs::create_dir_all(dir).map_err(|e| {
-        crate::error::InputError::new(
-            "--plots",
-            format!("cannot create the plot directory {}: {e}", dir.display()),
-        )
-    })?;
+    crate::outdir::create_dir("--plots", dir)?;
     let mut written = Vec::new();
     for (name, plot) in plots {
         let path = dir.join(name);
-        std::fs::write(&path, plot.to_svg())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::outdir::write_file("--plots", &path, plot.to_svg().as_bytes())?;
         written.push(path.display().to_string());
     }
     Ok(written)

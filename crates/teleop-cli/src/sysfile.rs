@@ -16,7 +16,7 @@
 //! other key is an error, so a misspelt key never passes silently.
 //!
 //! The file format lives here, not in `teleop-lti`, which keeps file formats out of the numerical
-//! core (STYLE.md point 2).
+//! core.
 
 use crate::error::InputError;
 use crate::render::count;
@@ -153,24 +153,19 @@ pub fn parse(text: &str, format: Format, source: &str) -> Result<System, InputEr
             };
             InputError::new(source, format!("invalid JSON system file: {e}{hint}"))
         })?,
-        Format::Toml => {
-            toml::from_str(text).map_err(|e| InputError::new(source, toml_error(text, &e)))?
-        }
+        Format::Toml => toml::from_str(text)
+            .map_err(|e| InputError::new(source, toml_error("TOML system file", text, &e)))?,
     };
     file.into_system(source)
 }
 
-/// A TOML error on one line: "line L, column C: message".
-fn toml_error(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().trim().replace('\n', "; ");
-    match e.span() {
-        Some(span) => {
-            let before = &text[..span.start.min(text.len())];
-            let line = before.matches('\n').count() + 1;
-            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-            format!("invalid TOML system file at line {line}, column {col}: {msg}")
-        }
-        None => format!("invalid TOML system file: {msg}"),
+/// A TOML error on one line: "line L, column C: reason".
+pub fn toml_error(what: &str, text: &str, e: &toml::de::Error) -> String {
+    use teleop_model::scenario::{toml_position, toml_reason};
+    let reason = toml_reason(text, e);
+    match toml_position(text, e) {
+        Some((line, col)) => format!("invalid {what} at line {line}, column {col}: {reason}"),
+        None => format!("invalid {what}: {reason}"),
     }
 }
 
@@ -185,14 +180,16 @@ impl SystemFile {
             None => TimeDomain::Continuous,
             Some(dt) => TimeDomain::sampled(dt).map_err(|_| {
                 bad(format!(
-                    "dt must be a positive sampling period in s, got {dt}"
+                    "dt must be a positive sampling period in s, got {}",
+                    teleop_lti::error::compact(dt)
                 ))
             })?,
         };
         if let Some(tau) = self.delay {
             if !(tau.is_finite() && tau >= 0.0) {
                 return Err(bad(format!(
-                    "delay must be a non-negative number of seconds, got {tau}"
+                    "delay must be a non-negative number of seconds, got {}",
+                    teleop_lti::error::compact(tau)
                 )));
             }
             if self.dt.is_some() {

@@ -28,15 +28,61 @@ fn json_has_bounds_gap_and_a_destabilising_delta() {
     assert!(v["osborne"].as_f64().unwrap() >= up);
     assert!(v["lmi_max_eig"].as_f64().unwrap() <= 0.0);
     assert!(v["residual"].as_f64().unwrap() < 1e-8);
-    let re = v["delta"]["re"].as_array().unwrap();
-    let im = v["delta"]["im"].as_array().unwrap();
-    assert_eq!((re.len(), im.len()), (3, 3));
+    let d = v["delta"].as_array().unwrap();
+    assert_eq!(d.len(), 3);
+    let re = |i: usize, j: usize| d[i][j][0].as_f64().unwrap();
+    let im = |i: usize, j: usize| d[i][j][1].as_f64().unwrap();
     // the real block is real, and the largest block of Delta has norm 1/lower
-    assert_eq!(im[0][0].as_f64().unwrap(), 0.0);
-    let mag = |i: usize| re[i][i].as_f64().unwrap().hypot(im[i][i].as_f64().unwrap());
+    assert_eq!(im(0, 0), 0.0);
+    let mag = |i: usize| re(i, i).hypot(im(i, i));
     let biggest = (0..3).map(mag).fold(0.0, f64::max);
     assert!((biggest * lo - 1.0).abs() < 1e-9);
-    assert_eq!(re[0][1].as_f64().unwrap(), 0.0);
+    assert_eq!(re(0, 1), 0.0);
+}
+
+/// Regression (issue 14, class 9): `teleop mu` read and wrote complex matrices as separate
+/// `re`/`im` arrays while every other command uses `[re, im]` pairs. The pair form gives the
+/// same bounds as the old form (still read), and the Δ it writes is itself a matrix file
+/// `teleop mu` reads: μ(Δ) for one full block is σ̄(Δ) = 1/lower.
+#[test]
+fn hardening_class9_mu_reads_and_writes_re_im_pairs() {
+    let new = std::fs::read_to_string(example("mu_matrix.json")).unwrap();
+    let n: serde_json::Value = serde_json::from_str(&new).unwrap();
+    let part = |k: usize| -> Vec<Vec<f64>> {
+        (0..3)
+            .map(|i| (0..3).map(|j| n["m"][i][j][k].as_f64().unwrap()).collect())
+            .collect()
+    };
+    let old = serde_json::json!({ "re": part(0), "im": part(1) }).to_string();
+    let a = json_of(&["mu", "-", "--blocks", "r1,c1,c1", "--json"], &old);
+    let b = json_of(&["mu", "-", "--blocks", "r1,c1,c1", "--json"], &new);
+    assert_eq!(a["upper"], b["upper"]);
+    assert_eq!(a["lower"], b["lower"]);
+    let delta = serde_json::json!({ "m": b["delta"] }).to_string();
+    let d = json_of(&["mu", "-", "--blocks", "c3x3", "--json"], &delta);
+    let lower = b["lower"].as_f64().unwrap();
+    assert!(
+        (d["upper"].as_f64().unwrap() * lower - 1.0).abs() < 1e-6,
+        "{d}"
+    );
+    // a plain number is a real entry; a malformed entry is named
+    let v = json_of(
+        &["mu", "-", "--blocks", "c2x2", "--json"],
+        r#"{"m": [[3, [4, 0]], [0, 0]]}"#,
+    );
+    assert!((v["upper"].as_f64().unwrap() - 5.0).abs() < 1e-9, "{v}");
+    let (code, _, err) = run(&["mu", "-", "--blocks", "c1"], r#"{"m": [[[1, 2, 3]]]}"#);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("entry (1, 1)") && err.contains("[re, im]"),
+        "{err}"
+    );
+    let (code, _, err) = run(
+        &["mu", "-", "--blocks", "c1"],
+        r#"{"m": [[1]], "re": [[1]]}"#,
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("once"), "{err}");
 }
 
 #[test]

@@ -101,7 +101,7 @@ fn bad_input_exits_2_with_the_key_or_option() {
 
 #[test]
 fn a_nominally_unstable_loop_exits_1() {
-    // PF without local feedback has a neutral mode (an exact zero eigenvalue, NOTES-seeds.md)
+    // PF without local feedback has a neutral mode (an exact zero eigenvalue, docs/seed-notes.md)
     let src = std::fs::read_to_string(example("human_pf.toml")).unwrap();
     let f = TempFile::new(
         "pf.toml",

@@ -35,7 +35,7 @@ pub enum IdentError {
     Degenerate(String),
     /// A design violates a constraint: `constraint` names it (with the seed equation), `value`
     /// and `limit` are the two sides of the violated inequality `value <= limit`.
-    #[error("infeasible: {constraint}: {value} > {limit} {unit} (over by {excess_percent:.3}%)", excess_percent = 100.0 * (value - limit) / limit.abs().max(f64::MIN_POSITIVE))]
+    #[error("infeasible: {constraint}: {} > {} {unit} ({})", compact(*value), compact(*limit), excess(*value, *limit))]
     Infeasible {
         /// The constraint, e.g. `seed 002 eq. (19a) V_ref`.
         constraint: String,
@@ -50,3 +50,16 @@ pub enum IdentError {
 
 /// Shorthand for results of this crate.
 pub type Result<T> = std::result::Result<T, IdentError>;
+
+use teleop_lti::error::compact;
+
+/// How far `value` exceeds `limit`, for a message: in percent of the limit when that is a
+/// finite number (`over by 12.5%`), else as the difference (a limit of 0 gave "over by inf%").
+fn excess(value: f64, limit: f64) -> String {
+    let pct = 100.0 * (value - limit) / limit.abs();
+    if limit != 0.0 && pct.is_finite() {
+        format!("over by {}%", compact(pct))
+    } else {
+        format!("over by {}", compact(value - limit))
+    }
+}

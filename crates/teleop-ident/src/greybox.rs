@@ -942,7 +942,7 @@ mod tests {
                 assert!((got - want).norm() < 1e-9 * want.norm().max(1e-12), "{w}");
             }
         }
-        // Table I alone is unstable (NOTES-seeds.md): the constraint sees it
+        // Table I alone is unstable (docs/seed-notes.md): the constraint sees it
         assert!(!stable(GreyBoxModel::Operator, &p).0);
     }
 

@@ -737,7 +737,7 @@ pub enum Stability {
     /// Some root has `Re s > 0`.
     Unstable,
     /// No root to the right of the imaginary axis, some on it (within tolerance): neutral modes
-    /// (e.g. the exact zero eigenvalue of a conserved quantity, NOTES-seeds.md), neither
+    /// (e.g. the exact zero eigenvalue of a conserved quantity, docs/seed-notes.md), neither
     /// asymptotically stable nor growing exponentially.
     Marginal,
 }

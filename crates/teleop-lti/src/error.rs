@@ -46,7 +46,7 @@ pub enum LtiError {
         right: TimeDomain,
     },
     /// A sampling period is not a positive finite number.
-    #[error("sampling period must be positive and finite, got {0}")]
+    #[error("sampling period must be positive and finite, got {}", compact(*.0))]
     InvalidSamplingPeriod(f64),
     /// The operation needs a continuous-time system (or a sampled one) and got the other.
     #[error("{operation} needs a {expected} system, got a {got} one")]

@@ -49,7 +49,7 @@
 //! tests compare the two paths to 1e-10 relative on random, lightly damped, stiff, defective,
 //! integrating and sampled systems.
 //!
-//! Two tiers (STYLE.md §6): [`Ss::eval`] and [`Ss::freqresp`] allocate and are convenient;
+//! Two tiers: [`Ss::eval`] and [`Ss::freqresp`] allocate and are convenient;
 //! [`FreqResp`] is built once and evaluates into a caller-provided matrix without allocating.
 //!
 //! **Poles on the evaluation point.** When `s` is (to working precision) an eigenvalue of `A`,
@@ -408,7 +408,7 @@ fn carry(swap: bool, l: C64, cur_j: C64, inc_j: C64, z: &[C64], r: &mut [C64]) -
 
 /// Frequency-response workspace of one state-space system: the Hessenberg form computed once,
 /// plus all scratch needed to evaluate `G(s) = C (sI − A)⁻¹ B + D` at any point without
-/// allocating (the allocation-free tier of STYLE.md §6).
+/// allocating (the allocation-free tier).
 ///
 /// Built by [`FreqResp::new`] in O(n³) (balancing and Hessenberg reduction, see the
 /// [module documentation](self)); each [`FreqResp::eval_into`] or [`FreqResp::freq_into`] then

@@ -249,7 +249,9 @@ impl Tf {
     /// matrices of widely spread poles well scaled. The time domain is kept; the realisation is
     /// minimal iff numerator and denominator are coprime (see [`Tf::minreal`], [`Ss::minreal`]).
     ///
-    /// Fails with [`LtiError::Improper`] when deg num > deg den.
+    /// Fails with [`LtiError::Improper`] when deg num > deg den, and with
+    /// [`LtiError::InvalidArgument`] when a coefficient divided by the leading one of `den`
+    /// overflows (e.g. `den = [1e-320, 1, 1]`: a pole near −1e320, beyond the f64 range).
     pub fn to_ss(&self) -> Result<Ss> {
         if !self.is_proper() {
             return Err(LtiError::Improper {
@@ -264,6 +266,29 @@ impl Tf {
         if !self.num().is_zero() {
             let nc = self.num().coeffs();
             num[n + 1 - nc.len()..].copy_from_slice(nc);
+        }
+        // a leading coefficient so small that den/lead overflows puts a pole beyond the f64
+        // range: say so (the companion matrix would only report "a non-finite value")
+        if let Some(k) = (1..=n)
+            .find(|&k| !(den[k] / lead).is_finite() || !(num[k] / lead).is_finite())
+            .or_else(|| (!(num[0] / lead).is_finite()).then_some(0))
+        {
+            let (which, c) = if (den[k] / lead).is_finite() {
+                ("num", num[k])
+            } else {
+                ("den", den[k])
+            };
+            return Err(LtiError::InvalidArgument {
+                name: "den".into(),
+                reason: format!(
+                    "the leading coefficient {} is so small against {which}[{k}] = {} that the \
+                     normalised coefficients overflow (a pole or gain beyond the floating-point \
+                     range, about 1.8e308); rescale the coefficients, or drop the leading term if \
+                     it is meant to be 0",
+                    crate::error::compact(lead),
+                    crate::error::compact(c)
+                ),
+            });
         }
         let d = num[0] / lead;
         if n == 0 {
@@ -829,6 +854,28 @@ mod tests {
 
     fn tf(num: &[f64], den: &[f64]) -> Tf {
         Tf::continuous(num, den).unwrap()
+    }
+
+    /// Regression (issue 14, class 8): `den = [1e-320, 1, 1]` (finite, but a pole near −1e320)
+    /// was reported as "matrix A contains a non-finite value".
+    #[test]
+    fn hardening_class8_tiny_leading_coefficient_says_why() {
+        let e = tf(&[1.0], &[1e-320, 1.0, 1.0])
+            .to_ss()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("leading coefficient 1e-320"), "{e}");
+        assert!(e.contains("den[1] = 1"), "{e}");
+        assert!(!e.contains("non-finite value"), "{e}");
+        // the numerator overflowing alone is named too
+        let e = tf(&[1e300, 0.0], &[1e-300, 1.0])
+            .to_ss()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("num[0] = 1e300") || e.contains("num["), "{e}");
+        // small but representable stays a realisation: den = 1e-300 s + 1, pole at -1e300
+        let s = tf(&[1.0], &[1e-300, 1.0]).to_ss().unwrap();
+        assert!((s.poles().unwrap()[0].re + 1e300).abs() <= 1e288);
     }
 
     #[test]

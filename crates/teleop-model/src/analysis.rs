@@ -465,10 +465,7 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
         Some(h) => Some(closed_loop::routh_hurwitz_h21(h.novice(), h.gains().k_pn)?),
         None => None,
     };
-    let title = s
-        .name
-        .clone()
-        .unwrap_or_else(|| format!("{:?} {}", s.system, s.architecture).to_lowercase());
+    let title = s.title();
     Ok(Report {
         title,
         system: s.system,

@@ -13,7 +13,7 @@
 //! ([`closed_loop`]) is a [`DelaySs`] with the exact channel delays; at τ = 0
 //! ([`closed_loop_ss`]) it is an [`Ss`] with six states — the state space of seed 000
 //! eq. (44), except that the novice receives the haptic-device force f_h as in eq. (8)
-//! (NOTES-seeds.md), not the operator force f_o of eqs (42)–(44).
+//! (docs/seed-notes.md), not the operator force f_o of eqs (42)–(44).
 //!
 //! * [`closed_loop_poles`]: eigenvalues at τ = 0 classified as stable / marginal / unstable,
 //!   with *neutral modes* (poles on the imaginary axis to a stated tolerance) reported as such:
@@ -51,7 +51,7 @@ pub const CLOSED_LOOP_OUTPUTS: [&str; 8] =
 ///
 /// Alone (f_h = 0) its poles are the roots of `m_o s³ + (b_o + k_o2) s² + k_o1 s + k_a` — with
 /// seed 000 Table I, `0.1 s³ + 80.1 s² + 0.01 s + 100`, which has a right-half-plane pair
-/// (NOTES-seeds.md).
+/// (docs/seed-notes.md).
 pub fn operator_block(op: &Operator) -> Result<Ss> {
     op.validate("operator")?;
     let m = op.m_o;

@@ -1,6 +1,6 @@
 //! # teleop-model — teleoperation systems and their analysis
 //!
-//! The domain layer of teleop (ARCHITECTURE.md): the operator, novice, device and environment
+//! The domain layer of teleop: the operator, novice, device and environment
 //! models of the papers ([`params`]), the architectures of seeds 000, 002 and Lawrence's
 //! four-channel one as named-signal diagrams, the two-port analyses (hybrid matrix, Z-width,
 //! scattering, Llewellyn), closed-loop stability with delays and sampling, and the scenario schema.

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// `m_o ẍ_o + b_o ẋ_o = f_h + f_o`, `f_o = −k_o1 x_o − k_o2 ẋ_o + k_a ∫(x_o* − x_o) dt`, so
 /// `X_o = (F_h + (k_a/s) X_o*) / (m_o s² + (b_o + k_o2) s + k_o1 + k_a/s)`.
 ///
-/// With Table I the operator model alone is *unstable* (NOTES-seeds.md): the denominator
+/// With Table I the operator model alone is *unstable* (docs/seed-notes.md): the denominator
 /// `0.1 s³ + 80.1 s² + 0.01 s + 100` has roots near `+0.0007 ± 1.117j`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,7 +165,7 @@ impl EnvironmentEstimate {
 }
 
 /// Master and slave robots as masses with viscous damping (seed 002 eq. (2) with the impedances
-/// `Z_m = m_m s + b_m`, `Z_s = m_s s + b_s`; NOTES-seeds.md).
+/// `Z_m = m_m s + b_m`, `Z_s = m_s s + b_s`; docs/seed-notes.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MasterSlave {

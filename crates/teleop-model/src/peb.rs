@@ -3,7 +3,7 @@
 //!
 //! ## Bodies
 //! Master and slave are masses with viscous damping (seed 002 eq. (23), read as the impedances
-//! `Z_m = m_m s + b_m`, `Z_s = m_s s + b_s`; NOTES-seeds.md). A termination merges into the
+//! `Z_m = m_m s + b_m`, `Z_s = m_s s + b_s`; docs/seed-notes.md). A termination merges into the
 //! body it touches: the operator's arm `Z_h = m_h s + b_h + k_h/s` (`f_h = f̃_h − Z_h v_h`, seed
 //! 002 eq. (21)) adds mass, damping and stiffness to the master, the environment
 //! `Z_e = b_e + k_e/s` (`f_e = Z_e v_s − f̃_e`, the environment pushing back with `−f_e`) adds

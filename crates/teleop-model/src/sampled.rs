@@ -9,7 +9,7 @@
 //! (`k_h = k_e = 0`) the two robots can drift together: `(x_m, x_s) = (1, n_p)`, `v = 0` is an
 //! equilibrium for every gain, an eigenvalue exactly at `z = 1`. That *neutral mode* is reported
 //! apart and the verdict is taken on the remaining eigenvalues (it is neither a decaying nor a
-//! growing mode; NOTES-seeds.md discusses the same situation in seed 000).
+//! growing mode; docs/seed-notes.md discusses the same situation in seed 000).
 //!
 //! ## Largest stable gain: root-locus crossings
 //! With equal master and slave controllers (as in eq. (9)) the loop is single-input: the common

@@ -62,9 +62,94 @@ impl fmt::Display for ScenarioError {
         if self.key.is_empty() {
             write!(f, "{}", self.message)
         } else {
-            write!(f, "{}: {}", self.key, self.message)
+            write!(
+                f,
+                "{}: {}",
+                teleop_lti::message::key(&self.key),
+                self.message
+            )
         }
     }
+}
+
+impl ScenarioError {
+    /// The error of a TOML file that does not parse (syntax, types, unknown or missing keys),
+    /// with the line and key where the parser stopped and always a reason ([`toml_reason`]).
+    pub fn from_toml(src: &str, e: &toml::de::Error) -> ScenarioError {
+        let line = toml_position(src, e).map(|(line, _)| line);
+        ScenarioError {
+            line,
+            key: line.map(|l| key_at(src, l)).unwrap_or_default(),
+            message: toml_reason(src, e),
+        }
+    }
+}
+
+/// The 1-based line and column (in characters) where the TOML parser reported `e`, if it did.
+pub fn toml_position(src: &str, e: &toml::de::Error) -> Option<(usize, usize)> {
+    let span = e.span()?;
+    let mut start = span.start.min(src.len());
+    while !src.is_char_boundary(start) {
+        start -= 1;
+    }
+    let before = &src[..start];
+    let line = before.matches('\n').count() + 1;
+    let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
+        .chars()
+        .count()
+        + 1;
+    Some((line, col))
+}
+
+/// Why a TOML text did not parse, on one line and never empty: the parser's own message, else
+/// a description of what is at the reported position (the end of the file after `=`, a control
+/// character, ...) and what TOML allows there.
+pub fn toml_reason(src: &str, e: &toml::de::Error) -> String {
+    let msg = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    if !msg.is_empty() {
+        return escape_controls(&msg);
+    }
+    let at = e.span().map(|sp| sp.start.min(src.len()));
+    let rest = at.and_then(|i| src.get(i..)).unwrap_or("");
+    match rest.chars().next() {
+        None if at.is_some() => {
+            "the file ends where a value was expected (after `=` give a number, a string in \
+             quotes, true/false, an array [..] or an inline table {..})"
+                .to_string()
+        }
+        Some(c) if c.is_control() && c != '\n' && c != '\t' && c != '\r' => format!(
+            "control character U+{:04X} is not allowed in TOML (not even in a comment); \
+             remove it",
+            c as u32
+        ),
+        Some('\n' | '\r') => "the line ends where a value was expected (after `=` give a \
+             number, a string in quotes, true/false, an array [..] or an inline table {..})"
+            .to_string(),
+        Some(c) => format!(
+            "invalid TOML at {}: expected a key = value pair, a [table] header or a comment",
+            escape_controls(&format!("{c:?}"))
+        ),
+        None => "invalid TOML (the parser gave no position)".to_string(),
+    }
+}
+
+/// `s` with control characters shown as `\u{..}` escapes, so a message stays on one line.
+fn escape_controls(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                format!("\\u{{{:x}}}", c as u32)
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 impl std::error::Error for ScenarioError {}
@@ -473,15 +558,13 @@ impl Scenario {
     /// Parse a scenario from TOML text (syntax, types, unknown and missing keys). Follow with
     /// [`Scenario::validate`] for the checks that need the whole file.
     pub fn from_toml(src: &str) -> Result<Scenario, ScenarioError> {
-        toml::from_str::<Scenario>(src).map_err(|e| {
-            let line = e
-                .span()
-                .map(|sp| src[..sp.start.min(src.len())].matches('\n').count() + 1);
-            ScenarioError {
-                line,
-                key: line.map(|l| key_at(src, l)).unwrap_or_default(),
-                message: e.message().trim().to_string(),
-            }
+        toml::from_str::<Scenario>(src).map_err(|e| ScenarioError::from_toml(src, &e))
+    }
+
+    /// The scenario's `name`, else its system and architecture (e.g. `human pfpf`).
+    pub fn title(&self) -> String {
+        self.name.clone().unwrap_or_else(|| {
+            format!("{} {}", self.system.name(), self.architecture).to_lowercase()
         })
     }
 

@@ -641,6 +641,17 @@ pub fn margin_table(
     selection: &MarginSelection,
     opts: &RobStabOptions,
 ) -> Result<MarginTable> {
+    margin_table_with_progress(s, selection, opts, &|_, _| {})
+}
+
+/// [`margin_table`], calling `progress(done, total)` before the first margin and after each
+/// (each is one robust-stability analysis, seconds on a loop with delay).
+pub fn margin_table_with_progress(
+    s: &Scenario,
+    selection: &MarginSelection,
+    opts: &RobStabOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<MarginTable> {
     use crate::uncertainty::{parameter, uncertain_dynamics, uncertain_parameters, ParamGroup};
     let params = uncertain_parameters(s).map_err(ModelError::Invalid)?;
     let dynamic = uncertain_dynamics(s).map_err(ModelError::Invalid)?;
@@ -734,17 +745,31 @@ pub fn margin_table(
                 dynamic_delta: r.dynamic_delta,
             })
         };
+    let singles = *selection == MarginSelection::Table && params.len() + dynamic.len() > 1;
+    let total = wanted.len()
+        + if singles {
+            params.len() + dynamic.len()
+        } else {
+            0
+        };
+    let mut done = 0;
+    progress(done, total);
+    let mut step = |m: Result<Margin>| -> Result<Margin> {
+        done += 1;
+        progress(done, total);
+        m
+    };
     let mut group_margins = Vec::new();
     for (label, ps, ds) in wanted {
-        group_margins.push(run(label, ps, ds)?);
+        group_margins.push(step(run(label, ps, ds))?);
     }
     let mut single_margins = Vec::new();
-    if *selection == MarginSelection::Table && params.len() + dynamic.len() > 1 {
+    if singles {
         for p in &params {
-            single_margins.push(run(p.name.clone(), vec![p.clone()], Vec::new())?);
+            single_margins.push(step(run(p.name.clone(), vec![p.clone()], Vec::new()))?);
         }
         for d in &dynamic {
-            single_margins.push(run(d.name.clone(), Vec::new(), vec![d.clone()])?);
+            single_margins.push(step(run(d.name.clone(), Vec::new(), vec![d.clone()]))?);
         }
     }
     Ok(MarginTable {

@@ -1,5 +1,5 @@
-//! Worst-case gain of one transfer of a scenario's loop over its `[uncertainty]` box (issue 5
-//! item 5): [`scenario_wcgain`] builds the loop with the Δ channels pulled out
+//! Worst-case gain of one transfer of a scenario's loop over its `[uncertainty]` box
+//! (`teleop robust --wcgain`): [`scenario_wcgain`] builds the loop with the Δ channels pulled out
 //! ([`crate::uncertain::uncertain_loop`]), checks robust stability over the declared ranges
 //! ([`crate::uncertain::scenario_robstab`], margin k_lower ≥ 1), and bounds
 //! max_{p in the box} |G_{to,from}(jω)| by [`teleop_robust::wcgain::worst_case_gain_with`]

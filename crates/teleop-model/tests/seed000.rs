@@ -240,7 +240,7 @@ fn low_frequencies_normwise() {
 }
 
 /// The general law's hybrid parameters: eqs (16), (18) as printed, (15), (17) as corrected in
-/// NOTES-seeds.md. Returns `[[h11, h12], [h21, h22]]`.
+/// docs/seed-notes.md. Returns `[[h11, h12], [h21, h22]]`.
 fn general_closed_form(n: &Novice, g: &HumanGains, tau: f64, s: C) -> [[C; 2]; 2] {
     let e = (-s * tau).exp();
     let gi = 1.0 / gn(n, s);
@@ -614,7 +614,7 @@ fn eq_33_is_the_terminated_model_mediated_diagram_with_an_ideal_novice() {
 const HAND_STATES: [&str; 6] = ["x_o", "v_o", "x_a", "x_nu", "x_n", "v_n"];
 
 /// The loop's delay-differential matrices by hand, seed 000 eqs (3)–(12) and (37)–(46) with the
-/// haptic-device force f_h sent to the novice (NOTES-seeds.md): returns `[A₀, A_τ, A_2τ]` in the
+/// haptic-device force f_h sent to the novice (docs/seed-notes.md): returns `[A₀, A_τ, A_2τ]` in the
 /// state order [`HAND_STATES`]. At τ = 0 the loop's A is their sum (eq. (44) with f_h).
 fn hand_loop(sys: &HumanTeleop, op: &Operator, env: &Environment) -> [Mat<f64>; 3] {
     let g = sys.gains();

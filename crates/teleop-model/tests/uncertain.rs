@@ -252,7 +252,7 @@ fn margins_bracket_the_exhaustive_search_on_seed_000() {
 
 #[test]
 fn an_unstable_nominal_loop_is_an_error() {
-    // PF without local feedback has an exact zero eigenvalue (a neutral mode, NOTES-seeds.md):
+    // PF without local feedback has an exact zero eigenvalue (a neutral mode, docs/seed-notes.md):
     // not stable, so no margin
     let s = example("human_pf.toml");
     let unc = vec![UncertainReal::percent("k_e", 10.0, 10.0).unwrap()];

@@ -3,7 +3,7 @@
 //!
 //! Units are the paper's: N, mm, s (Table III's impedances are in N/mm — a 1.51 N/mm finger and a
 //! 0.35 N/mm silicone gel —, the position noise is 0.3 mm and the position bound 1 mm ↔ β′₂ = 1).
-//! With NOTES-seeds.md's correction, friction is `W_d1 = W_d3 = 0.04` N and the position noise
+//! With docs/seed-notes.md's correction, friction is `W_d1 = W_d3 = 0.04` N and the position noise
 //! `W_d2 = W_d4 = 0.3` mm.
 //!
 //! Figs 1–4 are not in the paper's text, so where the gear, the encoder, the friction and the
@@ -193,7 +193,7 @@ pub fn case_study_grid() -> Grid {
 }
 
 /// The paper's best force-tracking errors `1/β₁*` (N) and where they occur (§IV-C, with
-/// NOTES-seeds.md): FBOTH 0.02 at (0.1, 0.4), FMASTER 0.62 at (0.1, 0.4), FSLAVE 0.744 and FNONE
+/// docs/seed-notes.md): FBOTH 0.02 at (0.1, 0.4), FMASTER 0.62 at (0.1, 0.4), FSLAVE 0.744 and FNONE
 /// 0.853 at (2, 4).
 pub const PAPER_BEST_FORCE: [(Config, f64, f64, f64); 4] = [
     (Config::FBoth, 0.02, 0.1, 0.4),

@@ -17,8 +17,8 @@ use crate::sweep::Grid;
 use crate::tdpo::{Measure, Tdpo};
 use serde::Deserialize;
 use teleop_lti::Tf;
+use teleop_model::scenario::line_of;
 pub use teleop_model::scenario::ScenarioError;
-use teleop_model::scenario::{key_at, line_of};
 
 /// A transfer function as written in the file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -270,16 +270,8 @@ fn field_location(field: &str) -> (&'static str, &'static str) {
 impl QcScenario {
     /// Parse and validate a QC scenario from TOML text.
     pub fn parse(src: &str) -> Result<QcScenario, ScenarioError> {
-        let f: QcScenarioFile = toml::from_str(src).map_err(|e| {
-            let line = e
-                .span()
-                .map(|sp| src[..sp.start.min(src.len())].matches('\n').count() + 1);
-            ScenarioError {
-                line,
-                key: line.map(|l| key_at(src, l)).unwrap_or_default(),
-                message: e.message().trim().to_string(),
-            }
-        })?;
+        let f: QcScenarioFile =
+            toml::from_str(src).map_err(|e| ScenarioError::from_toml(src, &e))?;
         let cx = Ctx { src };
         let force_error = match f.weights.force_error.as_deref() {
             None | Some("human") => ForceError::Human,

@@ -6,7 +6,7 @@
 //! β is **feasible** when the synthesis finds a controller whose closed loop `T(β)` is stable with
 //! `‖T(β)‖_μ ≤ 1` (eq. (11)), as certified by [`Analysis::verdict`].
 //!
-//! **Feasibility types** (Table II, with the corrected inequality of NOTES-seeds.md — the paper's
+//! **Feasibility types** (Table II, with the corrected inequality of docs/seed-notes.md — the paper's
 //! "if ‖T′‖_μ > 1 … feasible" is inverted; feasible means ‖T′‖_μ ≤ 1):
 //! * type 1: `T(β′₁, β′₂, β′_zh, β′_ze)` is feasible;
 //! * type 2: it is not, but `T(β₁, β₂, β′_zh, β′_ze)` is for some `β₁ < β′₁`, `β₂ < β′₂` —

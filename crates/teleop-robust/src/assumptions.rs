@@ -16,7 +16,7 @@
 //! A zero counts as on the axis when `|Re z| ≤ axis_tol · max(1, |z|)`.
 //!
 //! **Imaginary-axis poles.** A plant mode on the imaginary axis (an integrator such as the
-//! PHANTOM model `1/(2.02e-5 s² + 6.46e-5 s)` of seed 003, NOTES-seeds.md) is harmless when `w`
+//! PHANTOM model `1/(2.02e-5 s² + 6.46e-5 s)` of seed 003, docs/seed-notes.md) is harmless when `w`
 //! drives it and `z` sees it; when it is not driven by `w` (typical of mixed-sensitivity set-ups
 //! where `w` enters at the measurement) it is a zero of `[A − jωI, B1; C2, D21]` and (A4) fails.
 //! The shift (`AxisPoles::Shift`) moves exactly those eigenvalues of `A` left by ε, keeping every

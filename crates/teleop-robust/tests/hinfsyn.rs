@@ -270,7 +270,7 @@ fn fixed_gamma_design_is_suboptimal_and_below_the_optimum_fails() {
     ));
 }
 
-// ---- plants with integrators (seed 003's PHANTOM model, NOTES-seeds.md) ----
+// ---- plants with integrators (seed 003's PHANTOM model, docs/seed-notes.md) ----
 
 /// PHANTOM y-axis 1/(2.02e-5 s² + 6.46e-5 s) with inputs ["u"], outputs ["x"].
 fn phantom() -> Ss {

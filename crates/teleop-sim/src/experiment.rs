@@ -167,6 +167,29 @@ impl Table {
     }
 }
 
+/// One number of an experiment's set-up, with its unit (`""` for a pure number).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Quantity {
+    /// The symbol or name, e.g. `m_m`.
+    pub name: String,
+    /// The value, in `unit`.
+    pub value: f64,
+    /// The unit, e.g. `kg`, `N s/m`; empty for a pure number.
+    pub unit: String,
+}
+
+/// One parameter (or group of parameters) of an experiment: a name, a description for people,
+/// and the numbers it stands for, structured (`values`, empty for a purely descriptive entry).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Parameter {
+    /// What it is, e.g. `robots`.
+    pub name: String,
+    /// The text shown to people (with the values and their units when there are values).
+    pub description: String,
+    /// The values, each with its unit.
+    pub values: Vec<Quantity>,
+}
+
 /// What an experiment reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
@@ -176,8 +199,8 @@ pub struct Report {
     pub title: String,
     /// The engine the runs used, e.g. `linear loop (teleop_sim::scenario_sim)`.
     pub engine: String,
-    /// The parameters and gains used, as `(name, value with unit)`.
-    pub parameters: Vec<(String, String)>,
+    /// The parameters and gains used.
+    pub parameters: Vec<Parameter>,
     /// The result tables.
     pub tables: Vec<Table>,
     /// Notes: what differs from the paper, how to read the tables.
@@ -200,9 +223,51 @@ impl Report {
         }
     }
 
-    /// Record a parameter.
-    pub fn parameter(&mut self, name: &str, value: impl std::fmt::Display) {
-        self.parameters.push((name.into(), value.to_string()));
+    /// Record a parameter given by its description only (no number in it, or numbers that
+    /// are a fixed part of the protocol's text).
+    pub fn parameter(&mut self, name: &str, description: impl std::fmt::Display) {
+        self.parameters.push(Parameter {
+            name: name.into(),
+            description: description.to_string(),
+            values: Vec::new(),
+        });
+    }
+
+    /// Record a parameter made of numbers with units, `(name, value, unit)`; the description is
+    /// made from them (`m_m 0.2 kg, b_m 0.5 N s/m`), followed by `note` when it is not empty.
+    pub fn quantities(&mut self, name: &str, values: &[(&str, f64, &str)], note: &str) {
+        let mut description = values
+            .iter()
+            .map(|(n, v, u)| {
+                if u.is_empty() {
+                    format!("{n} {v}")
+                } else {
+                    format!("{n} {v} {u}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        if !note.is_empty() {
+            description.push_str("; ");
+            description.push_str(note);
+        }
+        self.structured(name, &description, values);
+    }
+
+    /// Record a parameter with its own description and its numbers, `(name, value, unit)`.
+    pub fn structured(&mut self, name: &str, description: &str, values: &[(&str, f64, &str)]) {
+        self.parameters.push(Parameter {
+            name: name.into(),
+            description: description.into(),
+            values: values
+                .iter()
+                .map(|(n, v, u)| Quantity {
+                    name: (*n).into(),
+                    value: *v,
+                    unit: (*u).into(),
+                })
+                .collect(),
+        });
     }
 }
 

@@ -13,7 +13,7 @@
 //! at zero delay run here with 2 ms each way ([`NOMINAL_DELAY`]), which also makes the force
 //! error of the force-reflecting architectures nonzero (at exactly zero delay `f_h = f_n`).
 //!
-//! Gains (the paper publishes none; NOTES-seeds.md): force reflection `k_fo = 1`, local
+//! Gains (the paper publishes none; docs/seed-notes.md): force reflection `k_fo = 1`, local
 //! position feedback `k_pn = 2` 1/s — those of `examples/human_*.toml` — and local force
 //! feedback `k_fn = 0.001` m/(N·s), a tenth of the examples' (with 0.01 MFP is unstable
 //! against the wall: [`K_FN`]); the model-mediated architectures render the local plane model at
@@ -202,9 +202,10 @@ fn describe(report: &mut Report, quick: bool) -> f64 {
         "desired motion",
         "step-like: levels uniform on [-25, +15] mm (seed 11), 2 s dwells, 0.5 s moves",
     );
-    report.parameter(
+    report.quantities(
         "runs",
-        format!("{duration} s at 1 ms; 'zero' delay is the paper's measured 2 ms each way"),
+        &[("duration", duration, "s"), ("step", 1e-3, "s")],
+        "'zero' delay is the paper's measured 2 ms each way",
     );
     duration
 }
@@ -291,7 +292,7 @@ pub fn architectures(opts: &Options, ctl: &Control<'_>) -> Result<Report> {
     }
     report.tables.push(t);
     report.notes = vec![
-        "The paper's table has MF where the issue asks MP; MP is shown (the paper's MF row: e_p \
+        "The paper's table has an MF row where the MP architecture belongs; MP is shown (the paper's MF row: e_p \
          6.91 mm, tau 284 ms)."
             .into(),
         "The paper's lags (36-440 ms) include the person's reaction; the model's novice (eq. 1) \
@@ -383,9 +384,10 @@ pub fn stiffness(opts: &Options, ctl: &Control<'_>) -> Result<Report> {
         ENGINE,
     );
     let duration = describe(&mut report, opts.quick);
-    report.parameter(
+    report.quantities(
         "low-pass",
-        format!("single pole, time constant {LOWPASS_TAU} s"),
+        &[("time constant", LOWPASS_TAU, "s")],
+        "single pole",
     );
     let mut t = Table::new(
         "table_iii",

@@ -12,7 +12,7 @@
 //! * the **environment** acting on the novice: `linear` — seed 000 eq. (2),
 //!   `f_n = −k_e x_n − b_e ẋ_n` always (the analysis' environment); `free` — `f_n = 0`;
 //!   `wall` — a unilateral [`PlaneWall`], force only while penetrating;
-//! * the **control law** eqs (7)–(12) with f_h sent to the novice (NOTES-seeds.md):
+//! * the **control law** eqs (7)–(12) with f_h sent to the novice (docs/seed-notes.md):
 //!   ```text
 //!   f_h  = k_fo LP(f_n(t−τ)) + k_po (x_n(t−τ) − x_o) + k_do (ẋ_n(t−τ) − ẋ_o)         (general, PP, PF, PFP, PFPF)
 //!   f_h  = −k̂_e x_o − b̂_e ẋ_o        or the plane model n̂·max(0, k̂_e δ_o + b̂_e δ̇_o)  (M, MP, MFP, eq. (26))

@@ -1,6 +1,6 @@
 //! # teleop-sim — fixed-step time-domain simulation of teleoperation loops
 //!
-//! The building blocks of the simulator of issue 4, independent of the teleoperation models
+//! The building blocks of the simulator (`teleop simulate`, `teleop experiment`), independent of the teleoperation models
 //! (those live in `teleop-model`; the loop assembly over scenario files is built on top):
 //!
 //! * [`plant`] — continuous LTI blocks discretised exactly (ZOH) and stepped at the base step;

@@ -5,7 +5,7 @@
 //! of 20 in its units) and analog (up to 80, limited by op-amp saturation) — Figs 8, 9; (ii) the
 //! tracking error when a hanging weight pushes the slave against a rigid wall at the largest
 //! stable gain of each — Fig. 11: 0.02 (analog) against 0.18 (digital); (iii) 10 ms sampling in
-//! the user study (§7). Its plant, gain units and wall are not published (NOTES-seeds.md).
+//! the user study (§7). Its plant, gain units and wall are not published (docs/seed-notes.md).
 //!
 //! Here, on [`crate::robot_loop`]: the plant of `examples/robot_peb_sampled.toml`
 //! (`m_m = 0.2` kg, `b_m = 0.5` N·s/m, `m_s = 1` kg, `b_s = 5` N·s/m; arm `m_h = 0.1` kg,
@@ -226,55 +226,56 @@ pub fn run(opts: &Options, ctl: &Control<'_>) -> Result<Report> {
         "robot PEB loop with wall contact and a hanging weight (teleop_sim::robot_loop), exact \
          per contact mode at a 0.1 ms base step",
     );
-    report.parameter(
+    report.quantities(
         "robots",
-        format!(
-            "m_m {} kg, b_m {} N s/m, m_s {} kg, b_s {} N s/m",
-            p.robots.m_m, p.robots.b_m, p.robots.m_s, p.robots.b_s
-        ),
+        &[
+            ("m_m", p.robots.m_m, "kg"),
+            ("b_m", p.robots.b_m, "N s/m"),
+            ("m_s", p.robots.m_s, "kg"),
+            ("b_s", p.robots.b_s, "N s/m"),
+        ],
+        "",
     );
-    report.parameter(
+    report.quantities(
         "arm (free motion)",
-        format!(
-            "m_h {} kg, b_h {} N s/m, k_h {} N/m",
-            p.arm.m_h, p.arm.b_h, p.arm.k_h
-        ),
+        &[
+            ("m_h", p.arm.m_h, "kg"),
+            ("b_h", p.arm.b_h, "N s/m"),
+            ("k_h", p.arm.k_h, "N/m"),
+        ],
+        "",
     );
-    report.parameter(
+    report.quantities(
         "controller",
-        format!(
-            "equal master/slave PD on x_m - x_s, k_v = {} N s/m, k_p as tabulated; sampled: \
-             backward difference (seed 002 eq. 8) with ZOH",
-            p.kv
-        ),
+        &[("k_v", p.kv, "N s/m")],
+        "equal master/slave PD on x_m - x_s, k_p as tabulated; sampled: backward difference \
+         (seed 002 eq. 8) with ZOH",
     );
-    report.parameter(
+    report.quantities(
         "operator force (free motion)",
-        format!(
-            "multisine 1 N RMS, 0.05-1 Hz, 8 components, seed {}",
-            p.seed
-        ),
+        &[("seed", p.seed as f64, "")],
+        "multisine 1 N RMS, 0.05-1 Hz, 8 components",
     );
-    report.parameter(
+    report.quantities(
         "hard contact",
-        format!(
-            "weight {} kg ({:.3} N), no arm; wall at {} mm, {} N/m, {} N s/m",
-            p.weight,
-            p.weight * G,
-            p.wall.position * 1e3,
-            p.wall.stiffness,
-            p.wall.damping
-        ),
+        &[
+            ("weight", p.weight, "kg"),
+            ("weight force", p.weight * G, "N"),
+            ("wall position", p.wall.position, "m"),
+            ("wall stiffness", p.wall.stiffness, "N/m"),
+            ("wall damping", p.wall.damping, "N s/m"),
+        ],
+        "no arm",
     );
-    report.parameter(
+    report.quantities(
         "runs",
-        format!(
-            "free motion {} s, contact {} s, stability test {} s, base step {} ms",
-            p.free_duration,
-            p.contact_duration,
-            p.test_duration,
-            p.dt * 1e3
-        ),
+        &[
+            ("free motion", p.free_duration, "s"),
+            ("contact", p.contact_duration, "s"),
+            ("stability test", p.test_duration, "s"),
+            ("base step", p.dt, "s"),
+        ],
+        "",
     );
     let ctrls = controls(&p);
     let labels: Vec<String> = ctrls.iter().map(|c| c.label()).collect();
@@ -404,7 +405,7 @@ pub fn run(opts: &Options, ctl: &Control<'_>) -> Result<Report> {
     report.tables = vec![free, contact, limits];
     report.notes = vec![
         "The paper's gains (1, 10, 20 digital; 1, 20, 80 analog) are in its hardware's units and \
-         its plant is not published: compare trends, not digits (NOTES-seeds.md)."
+         its plant is not published: compare trends, not digits (docs/seed-notes.md)."
             .into(),
         "As in the paper, larger gains track better in free motion and against the wall, and \
          only the sampled loops have a gain limit, lower at 10 ms than at 1 ms; against the wall \

@@ -356,9 +356,14 @@ pub fn run_experiment(
         "trajectory",
         "step-like: levels uniform on +-5 cm, 2 s dwells, 0.5 s minimum-jerk moves, seed 1",
     );
-    report.parameter(
+    report.quantities(
         "runs",
-        format!("{n} novices x {duration} s each, seed {}", opts.seed),
+        &[
+            ("novices", n as f64, ""),
+            ("duration", duration, "s"),
+            ("seed", opts.seed as f64, ""),
+        ],
+        "each novice simulated for the duration",
     );
     let archs = ["PFPF", "MFP"];
     let total = n * archs.len();

@@ -2,7 +2,7 @@
 //! master: the robot side of seed 002 §6.
 //!
 //! ## The loop
-//! Master and slave are seed 002's bodies (eq. (23) read as impedances, NOTES-seeds.md); the
+//! Master and slave are seed 002's bodies (eq. (23) read as impedances, docs/seed-notes.md); the
 //! master carries the operator's arm `Z_h = m_h s + b_h + k_h/s` (eq. (21)) and, for the
 //! hard-contact experiment, a hanging weight of mass `m_w` (seed 002 Fig. 10: "a weight m is
 //! connected to the handle of the master robot through a pulley and rope mechanism", so the

@@ -7,7 +7,7 @@ use crate::grid::parse_grid;
 use crate::render::{cjson, complex, num};
 use crate::svg::{Plot, Series, Style};
 use crate::Output;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::Path;
@@ -105,17 +105,28 @@ fn stability_name(s: Stability) -> &'static str {
     }
 }
 
-/// The JSON document of a report (the contract of docs/commands/analyze.md).
-pub fn report_json(r: &Report) -> Value {
+/// The `"scenario"` object of every command's JSON report (`analyze`, `simulate`, `robust`):
+/// the same keys in each — `file` (as given, `<stdin>` or the built-in default), `title`,
+/// `system`, `architecture`, `delay` (one-way, s) and `sampling_period` (s, `null` when
+/// continuous).
+pub fn scenario_json(file: &str, s: &Scenario) -> Value {
+    json!({
+        "file": file,
+        "title": s.title(),
+        "system": s.system.name(),
+        "architecture": s.architecture,
+        "delay": s.channel.delay,
+        "sampling_period": s.sampling.as_ref().map(|p| p.period),
+    })
+}
+
+/// The JSON document of a report (the contract of docs/commands/analyze.md), under the
+/// `"scenario"` header of [`scenario_json`].
+pub fn report_json(scenario: Value, r: &Report) -> Value {
     let h = &r.hybrid;
     let margin = r.delay_margin.as_ref();
     json!({
-        "scenario": {
-            "title": r.title,
-            "system": format!("{:?}", r.system).to_lowercase(),
-            "architecture": r.architecture,
-            "delay": r.delay,
-        },
+        "scenario": scenario,
         "hybrid": {
             "w": h.w,
             "h11": clist(&h.h11),
@@ -411,15 +422,12 @@ pub fn report_text(source: &str, r: &Report) -> String {
     );
     out.push('\n');
     let picks = pick_rows(w.len(), 9);
-    let headers = [
-        "w (rad/s)",
-        "|h11|",
-        "|h12|",
-        "|h21|",
-        "|h22|",
-        "|Z_t|",
-        "|S|",
-    ];
+    let mut headers = vec!["w (rad/s)".to_string()];
+    for h in ["h11", "h12", "h21", "h22"] {
+        headers.push(format!("|{h}| ({})", crate::render::hybrid_unit(h)));
+    }
+    // the transmitted impedance Z_t = F/V, and the scattering norm (a ratio of power waves)
+    headers.extend(["|Z_t| (N s/m)".to_string(), "|S| (-)".to_string()]);
     let rows: Vec<Vec<String>> = picks
         .iter()
         .map(|&k| {
@@ -434,10 +442,7 @@ pub fn report_text(source: &str, r: &Report) -> String {
             ]
         })
         .collect();
-    out.push_str(&crate::render::table(
-        &headers.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-        &rows,
-    ));
+    out.push_str(&crate::render::table(&headers, &rows));
     out
 }
 
@@ -530,12 +535,7 @@ fn pick_rows(len: usize, n: usize) -> Vec<usize> {
 
 /// Write the SVG plots of a report into `dir`.
 pub fn write_plots(dir: &Path, r: &Report) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir).map_err(|e| {
-        InputError::new(
-            "--plots",
-            format!("cannot create the plot directory {}: {e}", dir.display()),
-        )
-    })?;
+    crate::outdir::create_dir("--plots", dir)?;
     let w = &r.hybrid.w;
     let mag = |v: &[Complex64]| -> Vec<(f64, f64)> {
         w.iter().zip(v).map(|(&x, z)| (x, z.norm())).collect()
@@ -660,8 +660,7 @@ pub fn write_plots(dir: &Path, r: &Report) -> Result<Vec<String>> {
     let mut written = Vec::new();
     for (name, plot) in plots {
         let path = dir.join(name);
-        std::fs::write(&path, plot.to_svg())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::outdir::write_file("--plots", &path, plot.to_svg().as_bytes())?;
         written.push(path.display().to_string());
     }
     Ok(written)
@@ -723,7 +722,7 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<Output> {
     // a failed computation gets the file name from `crate::run`
     let report = run_analysis(&scenario, &options)?;
     let mut text = report_text(&source, &report);
-    let mut json = report_json(&report);
+    let mut json = report_json(scenario_json(&source, &scenario), &report);
     if let Some(dir) = &args.plots {
         let written = write_plots(Path::new(dir), &report)?;
         text.push_str(&format!("\nplots: {}\n", written.join(", ")));

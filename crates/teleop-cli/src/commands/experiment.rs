@@ -7,7 +7,7 @@
 use crate::error::InputError;
 use crate::render::{num, table};
 use crate::Output;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::Path;
@@ -43,6 +43,10 @@ pub struct ExperimentArgs {
     /// interrupted)
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
+    /// Write progress lines on stderr when it is not a terminal (one each 10 % or 5 s; a
+    /// terminal always shows a bar)
+    #[arg(long)]
+    pub progress: bool,
 }
 
 /// Every experiment `teleop experiment` knows, in `--list` order.
@@ -86,8 +90,8 @@ pub fn render_text(r: &Report) -> String {
     }
     if !r.parameters.is_empty() {
         out.push_str("parameters:\n");
-        for (k, v) in &r.parameters {
-            out.push_str(&format!("  {k}: {v}\n"));
+        for p in &r.parameters {
+            out.push_str(&format!("  {}: {}\n", p.name, p.description));
         }
     }
     for t in &r.tables {
@@ -109,12 +113,11 @@ pub fn render_text(r: &Report) -> String {
 }
 
 fn write_csv(dir: &str, r: &Report) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| InputError::new(format!("--csv {dir}"), e.to_string()))?;
+    crate::outdir::create_dir("--csv", Path::new(dir))?;
     let mut files = vec![];
     for t in &r.tables {
         let path = Path::new(dir).join(format!("{}_{}.csv", r.name, t.id));
-        std::fs::write(&path, t.to_csv()).with_context(|| path.display().to_string())?;
+        crate::outdir::write_file("--csv", &path, t.to_csv().as_bytes())?;
         files.push(path.display().to_string());
     }
     Ok(files)
@@ -164,16 +167,27 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
         }
     }
     let cancel = Arc::new(AtomicBool::new(false));
+    // Ctrl-C and SIGTERM stop between runs, as --time-limit does
+    let _stoppable = crate::interrupt::Stoppable::new(Arc::clone(&cancel));
     if let Some(limit) = a.time_limit {
         if !(limit.is_finite() && limit >= 0.0) {
             return Err(InputError::new(
                 "--time-limit",
-                format!("must be a finite number of seconds >= 0, got {limit}"),
+                format!(
+                    "must be a finite number of seconds >= 0, got {}",
+                    teleop_lti::error::compact(limit)
+                ),
             )
             .into());
         }
         let wait = std::time::Duration::try_from_secs_f64(limit).map_err(|_| {
-            InputError::new("--time-limit", format!("{limit} s is too long a limit"))
+            InputError::new(
+                "--time-limit",
+                format!(
+                    "{} s is too long a limit",
+                    teleop_lti::error::compact(limit)
+                ),
+            )
         })?;
         let flag = Arc::clone(&cancel);
         std::thread::spawn(move || {
@@ -181,17 +195,13 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
             flag.store(true, Ordering::Relaxed);
         });
     }
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} runs, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
+    let bar = crate::progress::Progress::new(
+        &format!("teleop experiment {}", entry.name),
+        "runs",
+        0,
+        a.progress,
     );
-    bar.set_prefix(entry.name);
-    let progress = |done: usize, total: usize| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    };
+    let progress = |done: usize, total: usize| bar.set(done as u64, total as u64);
     let mut opts = Options::default();
     opts.quick = a.quick;
     opts.runs = a.runs;
@@ -203,7 +213,7 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
         progress: &progress,
     };
     let report = (entry.run)(&opts, &ctl)?;
-    bar.finish_and_clear();
+    bar.finish();
     let files = match &a.csv {
         Some(dir) => write_csv(dir, &report)?,
         None => vec![],

@@ -24,25 +24,15 @@ pub struct FpaaArgs {
     pub json: bool,
 }
 
-/// A TOML error with its line and column.
-fn toml_message(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().trim().replace('\n', "; ");
-    match e.span() {
-        Some(span) => {
-            let before = &text[..span.start.min(text.len())];
-            let line = before.matches('\n').count() + 1;
-            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-            format!("invalid design file at line {line}, column {col}: {msg}")
-        }
-        None => format!("invalid design file: {msg}"),
-    }
-}
-
 /// `teleop fpaa`.
 pub fn fpaa(a: &FpaaArgs) -> Result<Output> {
     let (source, text) = read_source(&a.design)?;
-    let d: FpaaDesign =
-        toml::from_str(&text).map_err(|e| InputError::new(&source, toml_message(&text, &e)))?;
+    let d: FpaaDesign = toml::from_str(&text).map_err(|e| {
+        InputError::new(
+            &source,
+            crate::sysfile::toml_error("design file", &text, &e),
+        )
+    })?;
     let s = design(&d).map_err(|e| ident_error(&source, e))?;
     Ok(Output {
         json: to_json(&d, &s),

@@ -9,6 +9,7 @@ use crate::Output;
 use anyhow::Result;
 use clap::Args;
 use serde_json::{json, Value};
+use teleop_lti::error::compact;
 use teleop_lti::ss::mat_to_rows;
 use teleop_lti::Complex64;
 use teleop_robust::{hinfsyn as synth, AxisPoles, GenPlant, HinfsynOptions};
@@ -73,14 +74,17 @@ fn options(args: &HinfsynArgs) -> Result<HinfsynOptions, InputError> {
     if !(args.tol > 0.0 && args.tol < 1.0) {
         return Err(InputError::new(
             "--tol",
-            format!("must lie in (0, 1), got {}", args.tol),
+            format!("must lie in (0, 1), got {}", compact(args.tol)),
         ));
     }
     o.rel_tol = args.tol;
     if !(args.gamma_max.is_finite() && args.gamma_max > 0.0) {
         return Err(InputError::new(
             "--gamma-max",
-            format!("must be positive and finite, got {}", args.gamma_max),
+            format!(
+                "must be positive and finite, got {}",
+                compact(args.gamma_max)
+            ),
         ));
     }
     o.gamma_max = args.gamma_max;
@@ -88,7 +92,7 @@ fn options(args: &HinfsynArgs) -> Result<HinfsynOptions, InputError> {
         if !(g.is_finite() && g > 0.0) {
             return Err(InputError::new(
                 "--gamma",
-                format!("must be positive and finite, got {g}"),
+                format!("must be positive and finite, got {}", compact(g)),
             ));
         }
         o.gamma = Some(g);
@@ -97,7 +101,7 @@ fn options(args: &HinfsynArgs) -> Result<HinfsynOptions, InputError> {
         if !(eps.is_finite() && eps > 0.0) {
             return Err(InputError::new(
                 "--shift-axis-poles",
-                format!("must be a positive shift in rad/s, got {eps}"),
+                format!("must be a positive shift in rad/s, got {}", compact(eps)),
             ));
         }
         o.axis_poles = AxisPoles::Shift { epsilon: eps };

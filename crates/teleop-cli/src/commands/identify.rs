@@ -311,16 +311,16 @@ fn to_text(source: &str, n: usize, dt: f64, method: Method, params: &[HybridPara
                 ]
             })
             .collect();
+        let unit = crate::render::hybrid_unit(p.name);
         s.push_str(&table(
             &[
-                "w (rad/s)",
-                "|h|",
-                "dB",
-                "phase (deg)",
-                "coherence",
-                "99% radius",
-            ]
-            .map(String::from),
+                "w (rad/s)".to_string(),
+                format!("|h| ({unit})"),
+                "dB".to_string(),
+                "phase (deg)".to_string(),
+                "coherence (-)".to_string(),
+                format!("99% radius ({unit})"),
+            ],
             &rows,
         ));
     }

@@ -1,7 +1,7 @@
 //! `teleop lti …`: poles, zeros, frequency response, norms and discretisation of a system file.
 //!
 //! Each command turns its arguments into calls of `teleop-lti` and lays the result out as JSON
-//! (the contract of issue 2 §3) or as text for a person. No numerics here.
+//! (the contract of docs/lti.md) or as text for a person. No numerics here.
 //!
 //! Input delays (`"delay"` in the file, SISO only): an input delay e^{-sτ} adds no poles and no
 //! finite zeros, and changes neither the H∞ norm (|e^{-jωτ}| = 1) nor the H2 norm (a time shift

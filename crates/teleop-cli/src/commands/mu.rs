@@ -1,13 +1,15 @@
 //! `teleop mu MATRIX --blocks SPEC`: bounds on the structured singular value of a complex
-//! matrix (issue 5 item 2). The numerics are `teleop_robust::mu`; here the matrix file is read,
+//! matrix. The numerics are `teleop_robust::mu`; here the matrix file is read,
 //! checked and the result laid out.
 //!
-//! Matrix file (JSON): `{"re": [[..], ..], "im": [[..], ..]}`, rows of equal length; `"im"` may
-//! be omitted for a real matrix. For the structure SPEC the matrix must be (Σ q_i) × (Σ p_i),
-//! Δ_i being p_i × q_i (square for scalar blocks).
+//! Matrix file (JSON): `{"m": [[[re, im], ..], ..]}`, rows of equal length, each entry a complex
+//! number as `[re, im]` like every other complex number teleop reads or writes (a plain number is
+//! a real entry). The older form `{"re": [[..], ..], "im": [[..], ..]}` (`"im"` may be omitted) is
+//! still read. For the structure SPEC the matrix must be (Σ q_i) × (Σ p_i), Δ_i being p_i × q_i
+//! (square for scalar blocks).
 
 use crate::error::InputError;
-use crate::render::{num, table};
+use crate::render::{cjson, num, table};
 use crate::sysfile::read_source;
 use crate::Output;
 use anyhow::Result;
@@ -19,7 +21,8 @@ use teleop_robust::{mu as mu_bounds, BlockStructure, MuOptions};
 /// Arguments of `teleop mu`.
 #[derive(Debug, Args)]
 pub struct MuArgs {
-    /// Matrix file: JSON {"re": [[..]], "im": [[..]]} (`-` for stdin)
+    /// Matrix file: JSON {"m": [[[re, im], ..], ..]} (or {"re": [[..]], "im": [[..]]}; `-` for
+    /// stdin)
     #[arg(value_name = "MATRIX")]
     pub matrix: String,
     /// Block structure, comma-separated: rN real scalar repeated N times, cN complex scalar
@@ -77,21 +80,77 @@ fn matrix_rows(v: &Value, key: &str, src: &str) -> Result<Vec<Vec<f64>>, InputEr
     Ok(out)
 }
 
-/// Read a matrix file `{"re": .., "im": ..}`.
+/// The entries of `{"m": [[[re, im], ..], ..]}` as the real and imaginary parts.
+/// Real and imaginary parts of a matrix, row by row.
+type Parts = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+fn complex_rows(v: &Value, src: &str) -> Result<Parts, InputError> {
+    let bad = |msg: String| InputError::new(src, format!("key \"m\": {msg}"));
+    let rows = v
+        .as_array()
+        .ok_or_else(|| bad("expected an array of rows of [re, im] entries".into()))?;
+    let (mut re, mut im) = (Vec::new(), Vec::new());
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .ok_or_else(|| bad(format!("row {} is not an array", i + 1)))?;
+        let (mut r, mut m) = (Vec::new(), Vec::new());
+        for (j, x) in row.iter().enumerate() {
+            let pair = match x {
+                Value::Number(n) => n.as_f64().map(|a| (a, 0.0)),
+                Value::Array(p) if p.len() == 2 => p[0].as_f64().zip(p[1].as_f64()),
+                _ => None,
+            };
+            let (a, b) = pair
+                .filter(|(a, b)| a.is_finite() && b.is_finite())
+                .ok_or_else(|| {
+                    bad(format!(
+                    "entry ({}, {}) is not [re, im] with two finite numbers (or one real number)",
+                    i + 1,
+                    j + 1
+                ))
+                })?;
+            r.push(a);
+            m.push(b);
+        }
+        re.push(r);
+        im.push(m);
+    }
+    // the shape checks of the older form, on the real parts
+    let re = matrix_rows(&json!(re), "m", src)?;
+    Ok((re, im))
+}
+
+/// Read a matrix file `{"m": [[[re, im], ..], ..]}`, or the older `{"re": .., "im": ..}`.
 pub fn load_matrix(path: &str) -> Result<Mat<Complex64>, InputError> {
     let (src, text) = read_source(path)?;
     let v: Value = serde_json::from_str(&text)
         .map_err(|e| InputError::new(&src, format!("not valid JSON: {e}")))?;
-    let obj = v.as_object().ok_or_else(|| {
-        InputError::new(&src, "expected an object {\"re\": [[..]], \"im\": [[..]]}")
-    })?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| InputError::new(&src, "expected an object {\"m\": [[[re, im], ..], ..]}"))?;
     for k in obj.keys() {
-        if k != "re" && k != "im" {
+        if k != "re" && k != "im" && k != "m" {
             return Err(InputError::new(
                 &src,
-                format!("unknown key \"{k}\" (expected re, im)"),
+                format!(
+                    "unknown key {:?} (expected m, or re and im)",
+                    teleop_lti::message::key(k)
+                ),
             ));
         }
+    }
+    if let Some(m) = obj.get("m") {
+        if obj.len() > 1 {
+            return Err(InputError::new(
+                &src,
+                "give the matrix once: either \"m\" ([re, im] entries) or \"re\" and \"im\"",
+            ));
+        }
+        let (re, im) = complex_rows(m, &src)?;
+        return Ok(Mat::from_fn(re.len(), re[0].len(), |i, j| {
+            Complex64::new(re[i][j], im[i][j])
+        }));
     }
     let re = matrix_rows(
         obj.get("re")
@@ -125,7 +184,14 @@ pub fn mu(a: &MuArgs) -> Result<Output> {
     let structure =
         BlockStructure::parse(&a.blocks).map_err(|e| InputError::new("--blocks", e.to_string()))?;
     if a.tol.is_nan() || a.tol <= 0.0 || a.tol >= 1.0 {
-        return Err(InputError::new("--tol", format!("{} is not in (0, 1)", a.tol)).into());
+        return Err(InputError::new(
+            "--tol",
+            format!(
+                "must be in (0, 1), got {}",
+                teleop_lti::error::compact(a.tol)
+            ),
+        )
+        .into());
     }
     let m = load_matrix(&a.matrix)?;
     let src = if a.matrix == "-" {
@@ -141,10 +207,10 @@ pub fn mu(a: &MuArgs) -> Result<Output> {
     opts.optimise_upper = !a.osborne_only;
     let r = mu_bounds(m.as_ref(), &structure, &opts)?;
     let delta_json = match &r.lower_bound.delta {
-        Some(d) => json!({
-            "re": (0..d.nrows()).map(|i| (0..d.ncols()).map(|j| d[(i, j)].re).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "im": (0..d.nrows()).map(|i| (0..d.ncols()).map(|j| d[(i, j)].im).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        }),
+        // rows of [re, im] pairs, the form `teleop mu` reads
+        Some(d) => json!((0..d.nrows())
+            .map(|i| (0..d.ncols()).map(|j| cjson(d[(i, j)])).collect::<Vec<_>>())
+            .collect::<Vec<_>>()),
         None => Value::Null,
     };
     let json = json!({

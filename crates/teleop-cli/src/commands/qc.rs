@@ -3,15 +3,15 @@
 
 use crate::error::InputError;
 use crate::heatmap::{Heatmap, Panel, Scale};
+use crate::progress::Progress;
 use crate::Output;
 use anyhow::Result;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{json, Value};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use teleop_lti::error::compact;
 use teleop_qc::case_study::{case_study_grid, case_study_system_with, case_study_tdpo, Reading};
 use teleop_qc::refine::{candidates, mu_prime, refine, RefineOptions, Refinement};
 use teleop_qc::scenario::QcScenario;
@@ -79,7 +79,8 @@ pub struct QcArgs {
     /// Write the heatmaps (feasibility, Q_beta1, Q_beta2, Q_beta1 normalised by FBOTH) as SVG
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
-    /// Show a progress bar on stderr even when it is not a terminal
+    /// Write progress lines on stderr when it is not a terminal (one each 10 % or 5 s; a
+    /// terminal always shows a bar)
     #[arg(long)]
     pub progress: bool,
     /// Print JSON instead of text
@@ -144,16 +145,13 @@ fn problem(a: &QcArgs) -> Result<(String, QcSystem, teleop_qc::tdpo::Tdpo, Vec<M
     Ok((s.name, s.system, s.tdpo, s.priority, s.grid))
 }
 
-fn progress_bar(total: usize, forced: bool) -> Option<ProgressBar> {
-    if !(forced || std::io::stderr().is_terminal()) {
-        return None;
+/// A sweep's error: one reading or writing the `--out` directory is a bad option (exit 2, like
+/// every output path), any other a failed computation.
+fn out_error(e: teleop_qc::QcError) -> anyhow::Error {
+    match e {
+        teleop_qc::QcError::Io { .. } => InputError::new("--out", e.to_string()).into(),
+        other => other.into(),
     }
-    let pb = ProgressBar::new(total as u64);
-    pb.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} cells, {elapsed} elapsed, eta {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    Some(pb)
 }
 
 /// Stop flag set when the file `DIR/STOP` appears (checked twice a second by a watcher thread).
@@ -217,8 +215,7 @@ fn plots(
     out: &SweepOutcome,
     refinement: Option<&Refinement>,
 ) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| InputError::new(dir.display().to_string(), format!("cannot create: {e}")))?;
+    crate::outdir::create_dir("--plots", dir)?;
     let find = |c: Config, nm: f64, ns: f64| {
         out.cells
             .iter()
@@ -321,9 +318,7 @@ fn plots(
     let mut written = Vec::new();
     for (name, fig) in figs {
         let path = dir.join(name);
-        std::fs::write(&path, fig.to_svg()).map_err(|e| {
-            InputError::new(path.display().to_string(), format!("cannot write: {e}"))
-        })?;
+        crate::outdir::write_file("--plots", &path, fig.to_svg().as_bytes())?;
         written.push(path.display().to_string());
     }
     Ok(written)
@@ -450,7 +445,11 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
         )
     })?;
     if !(a.tol > 0.0 && a.tol < 1.0) {
-        return Err(InputError::new("--tol", format!("must lie in (0, 1), got {}", a.tol)).into());
+        return Err(InputError::new(
+            "--tol",
+            format!("must lie in (0, 1), got {}", compact(a.tol)),
+        )
+        .into());
     }
     let refining = match a.refine.as_deref() {
         None => None,
@@ -468,7 +467,7 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
             "--refine-mu",
             format!(
                 "must be a finite number >= 1 (type-2 cells have mu' > 1), got {}",
-                a.refine_mu
+                compact(a.refine_mu)
             ),
         )
         .into());
@@ -476,21 +475,26 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
     if !(a.refine_tol > 0.0 && a.refine_tol < 1.0) {
         return Err(InputError::new(
             "--refine-tol",
-            format!("must lie in (0, 1), got {}", a.refine_tol),
+            format!("must lie in (0, 1), got {}", compact(a.refine_tol)),
         )
         .into());
     }
     let mut opts = QcOptions::default();
     opts.priority = priority;
     opts.rel_tol = a.tol;
-    let pb = progress_bar(grid.len(), a.progress);
+    // the output directories are checked before the sweep, not found unwritable at its end
+    if let Some(dir) = &a.out {
+        crate::outdir::create_dir("--out", dir)?;
+    }
+    if let Some(dir) = &a.plots {
+        crate::outdir::create_dir("--plots", dir)?;
+    }
+    let pb = Progress::new("teleop qc", "cells", grid.len() as u64, a.progress);
     let (stop, done) = stop_watcher(a.out.as_deref());
+    // Ctrl-C and SIGTERM stop the sweep as `DIR/STOP` does
+    let _stoppable = crate::interrupt::Stoppable::new(Arc::clone(&stop));
     let t = std::time::Instant::now();
-    let progress = |d: usize, _n: usize| {
-        if let Some(pb) = &pb {
-            pb.set_position(d as u64);
-        }
-    };
+    let progress = |d: usize, n: usize| pb.set(d as u64, n as u64);
     let outcome = run_sweep(
         &system,
         &tdpo,
@@ -501,14 +505,12 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
         &stop,
         &progress,
     );
-    if let Some(pb) = &pb {
-        pb.finish_and_clear();
-    }
+    pb.finish();
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
             done.store(true, Ordering::Relaxed);
-            return Err(e.into());
+            return Err(out_error(e));
         }
     };
     let sweep_seconds = t.elapsed().as_secs_f64();
@@ -522,12 +524,8 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
                 ..RefineOptions::default()
             };
             let n = candidates(&outcome.cells, &ro).len();
-            let pb = progress_bar(n, a.progress);
-            let progress = |d: usize, _n: usize| {
-                if let Some(pb) = &pb {
-                    pb.set_position(d as u64);
-                }
-            };
+            let pb = Progress::new("teleop qc --refine", "cells", n as u64, a.progress);
+            let progress = |d: usize, n: usize| pb.set(d as u64, n as u64);
             let t_r = std::time::Instant::now();
             let r = refine(
                 &system,
@@ -540,16 +538,14 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
                 &stop,
                 &progress,
             );
-            if let Some(pb) = &pb {
-                pb.finish_and_clear();
-            }
+            pb.finish();
             Some((r, t_r.elapsed().as_secs_f64(), ro))
         }
         _ => None,
     };
     done.store(true, Ordering::Relaxed);
     let refinement = match refinement {
-        Some((r, secs, ro)) => Some((r?, secs, ro)),
+        Some((r, secs, ro)) => Some((r.map_err(out_error)?, secs, ro)),
         None => None,
     };
     let outcome = match &refinement {

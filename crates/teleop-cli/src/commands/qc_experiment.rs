@@ -71,14 +71,15 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
             synth.name()
         ),
     );
-    let gears = |v: &[f64]| {
-        v.iter()
+    for (name, v) in [("N_m", &grid.nm), ("N_s", &grid.ns)] {
+        let text = v
+            .iter()
             .map(|x| x.to_string())
             .collect::<Vec<_>>()
-            .join(", ")
-    };
-    report.parameter("N_m", gears(&grid.nm));
-    report.parameter("N_s", gears(&grid.ns));
+            .join(", ");
+        let values: Vec<(&str, f64, &str)> = v.iter().map(|x| (name, *x, "")).collect();
+        report.structured(name, &text, &values);
+    }
     report.parameter(
         "priority",
         qc_opts
@@ -88,8 +89,8 @@ fn run(opts: &Options, control: &Control<'_>) -> Result<Report> {
             .collect::<Vec<_>>()
             .join(" then "),
     );
-    report.parameter("bisection rel_tol", qc_opts.rel_tol);
-    report.parameter("wall time (s)", format!("{:.1}", r.seconds));
+    report.quantities("bisection", &[("rel_tol", qc_opts.rel_tol, "")], "");
+    report.quantities("wall time", &[("wall time", r.seconds, "s")], "");
 
     let mut best = Table::new(
         "best_force",

@@ -100,7 +100,10 @@ pub fn register(a: &RegisterArgs) -> Result<Output> {
         if !(w.is_finite() && w >= 0.0) {
             return Err(InputError::new(
                 "--orientation-weight",
-                format!("must be a non-negative number of m², got {w}"),
+                format!(
+                    "must be a non-negative number of m², got {}",
+                    teleop_lti::error::compact(w)
+                ),
             )
             .into());
         }

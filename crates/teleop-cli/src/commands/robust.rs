@@ -2,17 +2,18 @@
 //! manner of MATLAB's `robstab` and laid out like seed 000 Table IV. The numerics are
 //! [`teleop_model::uncertain::margin_table`] and [`teleop_robust::robstab`].
 
-use crate::commands::analyze::{load, AnalyzeArgs};
+use crate::commands::analyze::{load, scenario_json, AnalyzeArgs};
 use crate::error::InputError;
 use crate::render::{num, table};
 use crate::Output;
 use anyhow::Result;
 use clap::Args;
 use serde_json::{json, Map, Value};
-use teleop_model::uncertain::{margin_table, Margin, MarginSelection, MarginTable};
+use teleop_model::scenario::SystemKind;
+use teleop_model::uncertain::{margin_table_with_progress, Margin, MarginSelection, MarginTable};
 use teleop_model::uncertainty::ParamGroup;
 use teleop_model::{ModelError, Scenario};
-use teleop_robust::{RobStabOptions, RobustError};
+use teleop_robust::RobStabOptions;
 
 /// Arguments of `teleop robust`.
 #[derive(Debug, Args)]
@@ -23,6 +24,10 @@ pub struct RobustArgs {
     /// Print JSON instead of text
     #[arg(long)]
     pub json: bool,
+    /// Write progress lines on stderr when it is not a terminal (one each 10 % or 5 s; a
+    /// terminal always shows a bar)
+    #[arg(long)]
+    pub progress: bool,
     /// Only the margin with uncertainty on this group: operator, novice, environment, devices,
     /// dynamic (the [uncertainty.dynamic.*] blocks) or all (default: every group, all, and each
     /// parameter and dynamic block alone: a Table IV)
@@ -53,16 +58,6 @@ fn fnum(x: f64) -> Value {
     } else {
         Value::Null
     }
-}
-
-/// The `"scenario"` object of the JSON reports.
-fn scenario_json(name: &str, s: &Scenario) -> Value {
-    json!({
-        "file": name,
-        "system": s.system.name(),
-        "architecture": s.architecture,
-        "delay": s.channel.delay,
-    })
 }
 
 fn pct(x: Option<f64>) -> String {
@@ -234,12 +229,16 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
         .map(|x| x.to_string())
         .collect();
     text.push_str(&table(&headers, &rows));
-    // Table IV
+    // Table IV; the comparison with seed 000 only for its own (human) kind of scenario
+    let human = s.system == SystemKind::Human;
     if !t.single_margins.is_empty() || t.group_margins.len() > 1 {
-        text.push_str(
+        text.push_str(if human {
             "\nacceptable % variation from nominal to maintain stability (100 k_lower x declared \
-             %; seed 000 Table IV)\n",
-        );
+             %; seed 000 Table IV)\n"
+        } else {
+            "\nacceptable % variation from nominal to maintain stability (100 k_lower x declared \
+             %)\n"
+        });
         let mut headers = vec!["parameter".to_string()];
         headers.extend(t.group_margins.iter().map(|m| m.label.clone()));
         if !t.single_margins.is_empty() {
@@ -261,9 +260,13 @@ fn render(name: &str, s: &Scenario, t: &MarginTable, opts: &RobStabOptions) -> O
         if let Some((capped, raw)) = t.average_all() {
             text.push_str(&format!(
                 "average over the parameters with all uncertain: {capped:.1}% (entries capped at \
-                 100% as the paper's 100%+; {raw:.1}% uncapped); seed 000 reports approximately \
-                 37% with its unpublished gains\n"
+                 100%; {raw:.1}% uncapped)"
             ));
+            text.push_str(if human {
+                "; seed 000 reports approximately 37% with its unpublished gains\n"
+            } else {
+                "\n"
+            });
         }
     }
     text.push_str("\ndestabilising values (at k_upper), checked by rebuilding the scenario:\n");
@@ -399,12 +402,13 @@ pub fn robust(args: &RobustArgs) -> Result<Output> {
     if let Some(spec) = &args.wcgain {
         return wcgain_command(&name, &s, spec, args.group.as_deref(), opts);
     }
-    let t = margin_table(&s, &selection, &opts).map_err(|e| -> anyhow::Error {
+    let bar = crate::progress::Progress::new("teleop robust", "margins", 0, args.progress);
+    let t = margin_table_with_progress(&s, &selection, &opts, &|d, n| bar.set(d as u64, n as u64));
+    bar.finish();
+    let t = t.map_err(|e| -> anyhow::Error {
         match e {
+            // a failed computation is prefixed with the file name once, by `crate::run`
             ModelError::Invalid(m) => InputError::new(&name, m).into(),
-            ModelError::Robust(RobustError::NominalUnstable { .. }) => {
-                anyhow::anyhow!("{name}: {e}")
-            }
             other => other.into(),
         }
     })?;
@@ -509,7 +513,7 @@ fn wcgain_command(
     let r = scenario_wcgain(s, &params, from, to, &opts).map_err(|e| -> anyhow::Error {
         match e {
             ModelError::Invalid(m) => InputError::new(name, m).into(),
-            other => anyhow::anyhow!("{name}: {other}"),
+            other => other.into(),
         }
     })?;
     let g = &r.gain;

@@ -6,15 +6,16 @@
 //! control) — then the human-loop engine ([`teleop_sim::human_loop::simulate_human`]) does, and
 //! the output adds its metrics and plots (energy; the estimate of model-mediated loops).
 
-use crate::commands::analyze::{load, AnalyzeArgs};
+use crate::commands::analyze::{load, scenario_json, AnalyzeArgs};
 use crate::error::InputError;
 use crate::render::num;
 use crate::svg::{Plot, Series, Style};
 use crate::Output;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::Path;
+use teleop_lti::error::compact;
 use teleop_model::scenario::SystemKind;
 use teleop_model::sim_spec::needs_human_engine;
 use teleop_sim::human_loop::{simulate_human, HumanMetrics};
@@ -46,13 +47,13 @@ pub struct SimulateArgs {
 
 /// A simulation error that is the user's input (a delay that is not a whole number of steps,
 /// a trajectory file) becomes an [`InputError`] naming the scenario; others stay computation
-/// errors.
+/// errors (which [`crate::run`] prefixes with the scenario's name, once).
 fn classify(source: &str, e: SimError) -> anyhow::Error {
     match e {
         SimError::Parameter { .. } | SimError::Csv { .. } | SimError::Io { .. } => {
             InputError::new(source, e.to_string()).into()
         }
-        other => anyhow::Error::new(other).context(source.to_string()),
+        other => anyhow::Error::new(other),
     }
 }
 
@@ -90,7 +91,7 @@ fn series(run: &SimRun, name: &str, style: Style) -> Result<Series> {
 }
 
 fn write_plots(dir: &Path, title: &str, run: &SimRun, engine: Engine) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::outdir::create_dir("--plots", dir)?;
     let (pos, force) = plotted(run);
     let mut pos_series = Vec::new();
     for (i, name) in pos.iter().enumerate() {
@@ -167,8 +168,7 @@ fn write_plots(dir: &Path, title: &str, run: &SimRun, engine: Engine) -> Result<
     let mut written = Vec::new();
     for (name, plot) in plots {
         let path = dir.join(name);
-        std::fs::write(&path, plot.to_svg())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::outdir::write_file("--plots", &path, plot.to_svg().as_bytes())?;
         written.push(path.display().to_string());
     }
     Ok(written)
@@ -266,9 +266,17 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
     })?;
     if let Some(d) = args.duration {
         if !d.is_finite() || d <= 0.0 {
-            return Err(InputError::new("--duration", format!("{d} must be > 0 seconds")).into());
+            return Err(InputError::new(
+                "--duration",
+                format!("must be a number of seconds > 0, got {}", compact(d)),
+            )
+            .into());
         }
         scenario.simulation.duration = Some(d);
+    }
+    if let Some(dir) = &args.plots {
+        // checked before the run, not found unwritable at its end
+        crate::outdir::create_dir("--plots", Path::new(dir))?;
     }
     let (run, m, human) = if needs_human_engine(&scenario) {
         let h = simulate_human(&scenario).map_err(|e| classify(&source, e))?;
@@ -287,9 +295,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
         (run, m, None)
     };
     let engine = human.as_ref().map_or(Engine::Linear, |h| h.1);
-    let title = scenario.name.clone().unwrap_or_else(|| {
-        format!("{:?} {}", scenario.system, scenario.architecture).to_lowercase()
-    });
+    let title = scenario.title();
     let steps = run.record.len();
     let mut text = format!(
         "{source}: {title}, one-way delay {} s\nsimulated {} s at a step of {} s ({steps} samples)\n",
@@ -302,12 +308,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
         text.push_str(&engine_text(hm));
     }
     let mut json = json!({
-        "scenario": {
-            "title": title,
-            "system": format!("{:?}", scenario.system).to_lowercase(),
-            "architecture": scenario.architecture,
-            "delay": scenario.channel.delay,
-        },
+        "scenario": scenario_json(&source, &scenario),
         "dt": run.dt,
         "samples": steps,
         "engine": if engine == Engine::Linear { "linear" } else { "human_loop" },
@@ -317,9 +318,11 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
         json["metrics"] = json!(hm);
     }
     if let Some(path) = &args.csv {
+        let mut csv = Vec::new();
         run.record
-            .write_csv_file(Path::new(path))
-            .map_err(|e| classify("--csv", e))?;
+            .write_csv(&mut csv)
+            .map_err(|e| anyhow::anyhow!("cannot format the time series: {e}"))?;
+        crate::outdir::write_file("--csv", Path::new(path), &csv)?;
         text.push_str(&format!("time series: {path}\n"));
         json["csv"] = json!(path);
     }

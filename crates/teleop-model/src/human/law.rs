@@ -15,7 +15,7 @@
 //! | `x_n_d`, `v_n_d`, `f_n_d` | novice-side signals after the novice→operator delay τ   |
 //!
 //! The general law with delays, seed 000 eqs (11)–(12), with the force sent to the novice being
-//! the haptic-device force f_h (eq. (8) and NOTES-seeds.md, not the operator's own force f_o of
+//! the haptic-device force f_h (eq. (8) and docs/seed-notes.md, not the operator's own force f_o of
 //! the appendix):
 //!
 //! ```text
@@ -102,7 +102,7 @@ pub fn operator_force_law(g: &HumanGains) -> Result<Ss> {
 }
 
 /// The operator→novice channel: `x_o`, `v_o`, `f_h` delayed by `tau` to `x_o_d`, `v_o_d`,
-/// `f_h_d` (seed 000 eqs (11)–(12) and NOTES-seeds.md "f_h to novice").
+/// `f_h_d` (seed 000 eqs (11)–(12) and docs/seed-notes.md "f_h to novice").
 pub(crate) fn add_forward_channel(ic: &mut DelayInterconnect, tau: f64) -> Result<()> {
     ic.delay("x_o", "x_o_d", tau)?
         .delay("v_o", "v_o_d", tau)?

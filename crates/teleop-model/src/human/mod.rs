@@ -22,7 +22,7 @@
 //! the delay-free diagram.
 //!
 //! With `E = e^{−sτ}`, `C = k_po + k_do s`, `D = G_n⁻¹ s + k_pn − E² k_fn C`, the general law
-//! gives (seed 000 eqs (16), (18) as printed; (15), (17) as corrected in NOTES-seeds.md):
+//! gives (seed 000 eqs (16), (18) as printed; (15), (17) as corrected in docs/seed-notes.md):
 //!
 //! ```text
 //!   h11 = C (E²(s + k_pn) − G_n⁻¹ s − k_pn) / (s D),   h12 = E ((G_n⁻¹ s + k_pn) k_fo − k_fn C) / D,

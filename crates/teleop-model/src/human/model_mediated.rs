@@ -1,7 +1,7 @@
 //! Model-mediated human teleoperation (seed 000 §II-D3, eqs (26)–(34)).
 //!
 //! The operator side renders a local model of the environment (seed 000 eq. (26), the mesh
-//! surface at x = 0, NOTES-seeds.md "Model-mediated law"):
+//! surface at x = 0, docs/seed-notes.md "Model-mediated law"):
 //!
 //! ```text
 //!   f_h = −b̂_e ẋ_o − k̂_e x_o,
