@@ -343,10 +343,9 @@ fn hardening_class8_toml_errors_always_have_a_reason() {
             assert!(!line.ends_with(':'), "{line}");
         }
     }
-    let r = run_with(
-        &["lti", "poles", "-", "--format", "toml"],
-        Some("num = [1]\nden ="),
-    );
+    let sys = d.join("sys.toml");
+    std::fs::write(&sys, "num = [1]\nden =").unwrap();
+    let r = run(&["lti", "poles", sys.to_str().unwrap()]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(
         r.stderr.contains("line 2") && r.stderr.contains("value"),

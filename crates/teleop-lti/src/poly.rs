@@ -171,6 +171,9 @@ impl Poly {
         let mut out = vec![C64::new(0.0, 0.0); zeros];
         if n > 0 {
             let lead = c[0];
+            if let Some(k) = (1..=n).find(|&k| !(c[k] / lead).is_finite()) {
+                return Err(leading_overflow("polynomial", lead, "coefficient", k, c[k]));
+            }
             let comp = Mat::from_fn(n, n, |i, j| {
                 if i == 0 {
                     -c[j + 1] / lead
@@ -221,6 +224,23 @@ impl fmt::Display for Poly {
             first = false;
         }
         Ok(())
+    }
+}
+
+/// The error for a leading coefficient so small that dividing `which[k] = c` by it overflows:
+/// the polynomial has a root (or the transfer function a gain) beyond the f64 range, e.g.
+/// `1e-320 s² + s + 1` with a root near −1e320. `what` names the argument (`den`, ...).
+pub(crate) fn leading_overflow(what: &str, lead: f64, which: &str, k: usize, c: f64) -> LtiError {
+    LtiError::InvalidArgument {
+        name: what.into(),
+        reason: format!(
+            "the leading coefficient {} is so small against {which}[{k}] = {} that the \
+             normalised coefficients overflow (a root or gain beyond the floating-point range, \
+             about 1.8e308); rescale the coefficients, or drop the leading term if it is meant \
+             to be 0",
+            crate::error::compact(lead),
+            crate::error::compact(c)
+        ),
     }
 }
 

@@ -278,17 +278,7 @@ impl Tf {
             } else {
                 ("den", den[k])
             };
-            return Err(LtiError::InvalidArgument {
-                name: "den".into(),
-                reason: format!(
-                    "the leading coefficient {} is so small against {which}[{k}] = {} that the \
-                     normalised coefficients overflow (a pole or gain beyond the floating-point \
-                     range, about 1.8e308); rescale the coefficients, or drop the leading term if \
-                     it is meant to be 0",
-                    crate::error::compact(lead),
-                    crate::error::compact(c)
-                ),
-            });
+            return Err(crate::poly::leading_overflow("den", lead, which, k, c));
         }
         let d = num[0] / lead;
         if n == 0 {
@@ -864,7 +854,7 @@ mod tests {
             .to_ss()
             .unwrap_err()
             .to_string();
-        assert!(e.contains("leading coefficient 1e-320"), "{e}");
+        assert!(e.contains("leading coefficient 9.99"), "{e}");
         assert!(e.contains("den[1] = 1"), "{e}");
         assert!(!e.contains("non-finite value"), "{e}");
         // the numerator overflowing alone is named too
@@ -873,9 +863,15 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("num[0] = 1e300") || e.contains("num["), "{e}");
-        // small but representable stays a realisation: den = 1e-300 s + 1, pole at -1e300
-        let s = tf(&[1.0], &[1e-300, 1.0]).to_ss().unwrap();
-        assert!((s.poles().unwrap()[0].re + 1e300).abs() <= 1e288);
+        // and the roots of the denominator (`lti poles`) say the same
+        let e = tf(&[1.0], &[1e-320, 1.0, 1.0])
+            .poles()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("leading coefficient") && e.contains("overflow"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -113,7 +113,19 @@ pub fn toml_reason(src: &str, e: &toml::de::Error) -> String {
         .collect::<Vec<_>>()
         .join("; ");
     if !msg.is_empty() {
-        return escape_controls(&msg);
+        // serde quotes the key it rejects in backticks: shorten it like every echoed key
+        let shortened: Vec<String> = msg
+            .split('`')
+            .enumerate()
+            .map(|(i, part)| {
+                if i % 2 == 1 {
+                    teleop_lti::message::key(part)
+                } else {
+                    escape_controls(part)
+                }
+            })
+            .collect();
+        return shortened.join("`");
     }
     let at = e.span().map(|sp| sp.start.min(src.len()));
     let rest = at.and_then(|i| src.get(i..)).unwrap_or("");
