@@ -199,3 +199,37 @@ fn bad_scenarios_exit_2_naming_file_key_and_line() {
         &["no/such/file.toml"],
     );
 }
+
+/// Issue 14 class 1: a sampled scenario's delay is in the analysis (it used to be dropped), and
+/// one that is not a whole number of periods is a bad input for both commands (exit 2, one
+/// line naming the key and the nearest allowed delays).
+#[test]
+fn hardening_class1_sampled_delay_is_analysed_or_rejected() {
+    let text = std::fs::read_to_string(example("robot_peb_sampled.toml")).unwrap();
+    let with = |d: &str| text.replace("delay = 0.0 ", &format!("delay = {d} "));
+    let v0 = json(&["analyze", "--json", "-"], Some(&text));
+    let v1 = json(&["analyze", "--json", "-"], Some(&with("0.005")));
+    assert_eq!(v0["sampled"]["delay_periods"], 0);
+    assert_eq!(v1["sampled"]["delay_periods"], 5);
+    assert_ne!(
+        v0["sampled"]["spectral_radius"],
+        v1["sampled"]["spectral_radius"]
+    );
+    assert_ne!(
+        v0["sampled"]["max_stable_gain"],
+        v1["sampled"]["max_stable_gain"]
+    );
+    for cmd in ["analyze", "simulate"] {
+        fails(
+            &[cmd, "-"],
+            Some(&with("0.0055")),
+            2,
+            &[
+                "channel.delay",
+                "multiple of sampling.period",
+                "0.005 s",
+                "0.006 s",
+            ],
+        );
+    }
+}

@@ -81,6 +81,8 @@ pub struct CollocationInfo {
 pub struct SampledReport {
     /// Sampling period T, s.
     pub period: f64,
+    /// The channel delay in whole periods `d` (each direction, exact as `z^{−d}` in the loop).
+    pub lag: usize,
     /// Stability of the sampled loop at the scenario's gains.
     pub stability: SampledStability,
     /// The largest stable common gain factor K (both controllers scaled by K) at this period.
@@ -191,6 +193,13 @@ fn human_diagrams(s: &Scenario) -> Result<(Diagrams, HumanTeleop)> {
     ))
 }
 
+/// The channel delay of a sampled scenario in whole periods (exact in the sampled loop).
+fn sampled_lag(s: &Scenario) -> Result<usize> {
+    Ok(s.sampled_lag()
+        .map_err(|m| ModelError::Invalid(format!("channel.delay: {m}")))?
+        .unwrap_or(0))
+}
+
 fn robot_diagrams(s: &Scenario) -> Result<Diagrams> {
     let robots: MasterSlave = s.master_slave.ok_or_else(|| missing("master_slave"))?;
     let human = s.human.ok_or_else(|| missing("human"))?;
@@ -201,9 +210,17 @@ fn robot_diagrams(s: &Scenario) -> Result<Diagrams> {
         "PEB" => {
             let gains: PebGains = s.peb.ok_or_else(|| missing("peb"))?;
             if let Some(sampling) = &s.sampling {
-                let two_port = peb::sampled_peb_two_port(&robots, &gains, sampling.period)?;
-                let closed =
-                    peb::sampled_peb_closed_loop(&robots, &gains, sampling.period, &human, &env)?;
+                let lag = sampled_lag(s)?;
+                let two_port =
+                    peb::sampled_peb_two_port_delayed(&robots, &gains, sampling.period, lag)?;
+                let closed = peb::sampled_peb_closed_loop_delayed(
+                    &robots,
+                    &gains,
+                    sampling.period,
+                    lag,
+                    &human,
+                    &env,
+                )?;
                 return Ok(Diagrams {
                     two_port,
                     closed: Some(closed.into()),
@@ -365,6 +382,7 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
             env: s.environment.ok_or_else(|| missing("environment"))?,
             n_p: gains.n_p,
             dt: sampling.period,
+            lag: sampled_lag(s)?,
         };
         let stability = sampled::sampled_stability(&setup, &gains)?;
         let max_gain = sampled::max_stable_gain(
@@ -402,6 +420,7 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
         };
         sampled_report = Some(SampledReport {
             period: sampling.period,
+            lag: setup.lag,
             stability,
             max_stable_gain_error: max_gain.as_ref().err().map(|e| e.to_string()),
             max_stable_period_error: max_period.as_ref().err().map(|e| e.to_string()),

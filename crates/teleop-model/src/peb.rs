@@ -35,6 +35,21 @@
 //! discretisation of the bodies (with their terminations and with the exogenous forces also
 //! held) is exact at the sampling instants, so the sampled closed loop is an ordinary discrete
 //! system: its stability is that of the sampled-data loop ([`crate::sampled`]).
+//!
+//! ## Sampled PEB with a channel delay
+//! A one-way delay of `d` whole sampling periods (`τ = d T`) is exact in the sampled loop:
+//! each direction is the shift `z^{−d}` on the sampled position sent, and each controller acts
+//! on its own error, its local position undelayed and the remote one delayed:
+//!
+//! ```text
+//!   e_m[k] = n_p x_m[k] − x_s[k − d],   u_m = −C_m(z) e_m,
+//!   e_s[k] = n_p x_m[k − d] − x_s[k],   u_s =  C_s(z) e_s,
+//! ```
+//!
+//! (the sampled counterpart of the continuous diagram's delays, seed 002 Fig. 1 with Fig. 2).
+//! Each delay line is a shift register of `d` states, so the sampled loop gains `2 d` states
+//! (`x_m_d1 … x_m_d{d}`, `x_s_d1 … x_s_d{d}`); the output `e` stays the undelayed tracking error
+//! `n_p x_m − x_s`. At `d = 0` the diagram is the undelayed one, both controllers acting on `e`.
 
 use crate::error::Result;
 use crate::params::{Environment, HumanImpedance, MasterSlave, PebGains};
@@ -298,19 +313,51 @@ fn sampled_plant(master: Body, slave: Body, n_p: f64, dt: f64) -> Result<Interco
     Ok(ic)
 }
 
-/// The sampled PEB diagram with its two controllers `u_m = −C_m(z) e`, `u_s = C_s(z) e`.
-fn sampled_peb(master: Body, slave: Body, g: &PebGains, dt: f64) -> Result<Interconnect> {
+/// The shift register `out[k] = in[k − lag]` (`lag ≥ 1` states `{out}{i}`, `i = 1 … lag`, the
+/// `i`-th holding `in[k − i]`), period `dt` s.
+fn shift_register(lag: usize, dt: f64, input: &str, output: &str) -> Result<Ss> {
+    let d = TimeDomain::sampled(dt)?;
+    let a = Mat::from_fn(lag, lag, |i, j| if i == j + 1 { 1.0 } else { 0.0 });
+    let b = Mat::from_fn(lag, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });
+    let c = Mat::from_fn(1, lag, |_, j| if j + 1 == lag { 1.0 } else { 0.0 });
+    let names: Vec<String> = (1..=lag).map(|i| format!("{output}{i}")).collect();
+    Ok(Ss::new(a, b, c, Mat::zeros(1, 1), d)?
+        .with_input_names(&[input])?
+        .with_output_names(&[output])?
+        .with_state_names(&names)?)
+}
+
+/// The sampled PEB diagram with its two controllers `u_m = −C_m(z) e_m`, `u_s = C_s(z) e_s`
+/// and a channel delay of `lag` periods each way (see the [module documentation](self)); at
+/// `lag = 0` both controllers act on `e`.
+fn sampled_peb(
+    master: Body,
+    slave: Body,
+    g: &PebGains,
+    dt: f64,
+    lag: usize,
+) -> Result<Interconnect> {
     g.validate("gains")?;
     let mut ic = sampled_plant(master, slave, g.n_p, dt)?;
+    let (e_m, e_s) = if lag == 0 {
+        ("e", "e")
+    } else {
+        let d = TimeDomain::sampled(dt)?;
+        ic.add(&shift_register(lag, dt, "x_m", "x_m_d")?)
+            .add(&shift_register(lag, dt, "x_s", "x_s_d")?)
+            .add(&gain_block(&[("x_m", g.n_p), ("x_s_d", -1.0)], "e_m", d)?)
+            .add(&gain_block(&[("x_m_d", g.n_p), ("x_s", -1.0)], "e_s", d)?);
+        ("e_m", "e_s")
+    };
     let cm = backward_pd(g.kp_m, g.kv_m, dt, -1.0)?.to_ss()?;
     let cs = backward_pd(g.kp_s, g.kv_s, dt, 1.0)?.to_ss()?;
     ic.add(
-        &cm.with_input_names(&["e"])?
+        &cm.with_input_names(&[e_m])?
             .with_output_names(&["u_m"])?
             .with_state_names(&["e_prev_m"])?,
     )
     .add(
-        &cs.with_input_names(&["e"])?
+        &cs.with_input_names(&[e_s])?
             .with_output_names(&["u_s"])?
             .with_state_names(&["e_prev_s"])?,
     );
@@ -331,8 +378,23 @@ pub fn sampled_peb_closed_loop(
     human: &HumanImpedance,
     env: &Environment,
 ) -> Result<Ss> {
+    sampled_peb_closed_loop_delayed(robots, gains, dt, 0, human, env)
+}
+
+/// [`sampled_peb_closed_loop`] with a one-way channel delay of `lag` whole periods in each
+/// direction (`τ = lag · dt`), exact: `2 lag` more states, the delay lines (see the
+/// [module documentation](self#sampled-peb-with-a-channel-delay)). `lag = 0` is
+/// [`sampled_peb_closed_loop`].
+pub fn sampled_peb_closed_loop_delayed(
+    robots: &MasterSlave,
+    gains: &PebGains,
+    dt: f64,
+    lag: usize,
+    human: &HumanImpedance,
+    env: &Environment,
+) -> Result<Ss> {
     let (m, s) = terminated_bodies(robots, human, env)?;
-    let mut ic = sampled_peb(m, s, gains, dt)?;
+    let mut ic = sampled_peb(m, s, gains, dt, lag)?;
     ic.connect("f_h_star", "f_h").sum("f_e", &["-f_e_star"])?;
     Ok(ic.build(&["f_h_star", "f_e_star"], &SAMPLED_OUTPUTS)?)
 }
@@ -343,8 +405,19 @@ pub fn sampled_peb_closed_loop(
 /// port forces — a discrete-time equivalent, meaningful below the Nyquist frequency `π/T`; the
 /// continuous-time port behaviour between samples is not represented.
 pub fn sampled_peb_two_port(robots: &MasterSlave, gains: &PebGains, dt: f64) -> Result<TwoPort> {
+    sampled_peb_two_port_delayed(robots, gains, dt, 0)
+}
+
+/// [`sampled_peb_two_port`] with a one-way channel delay of `lag` whole periods in each
+/// direction (exact, `z^{−lag}` on the positions exchanged).
+pub fn sampled_peb_two_port_delayed(
+    robots: &MasterSlave,
+    gains: &PebGains,
+    dt: f64,
+    lag: usize,
+) -> Result<TwoPort> {
     let (m, s) = bare_bodies(robots)?;
-    let sys = sampled_peb(m, s, gains, dt)?.build(&["f_h", "f_e"], &SAMPLED_OUTPUTS)?;
+    let sys = sampled_peb(m, s, gains, dt, lag)?.build(&["f_h", "f_e"], &SAMPLED_OUTPUTS)?;
     TwoPort::new(sys)
 }
 

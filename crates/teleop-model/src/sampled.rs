@@ -30,6 +30,29 @@
 //! limit; it is then refined by bisection of `ρ(K) − 1` (spectral radius of the full closed loop,
 //! neutral mode excluded) to `10⁻¹⁰` relative.
 //!
+//! ## With a channel delay of `d ≥ 1` periods
+//! The master controller acts on `e_m = n_p x_m − z^{−d} x_s`, the slave's on
+//! `e_s = n_p z^{−d} x_m − x_s` ([`crate::peb`]), so the loop is no longer single-input. With
+//! `G_m(z)`, `G_s(z)` the ZOH transfers from each controller force to its body's position
+//! (terminations merged; `u_m = −C e_m`, `u_s = C e_s`), the errors obey `(I + C M) e = 0` with
+//! `M = [[n_p G_m, z^{−d} G_s], [n_p z^{−d} G_m, G_s]]`, so the characteristic equation is
+//!
+//! ```text
+//!   det(I + C M) = 1 + C (n_p G_m + G_s) + C² n_p G_m G_s (1 − z^{−2d}) = 0,
+//! ```
+//!
+//! quadratic in the controller `C(z)` (at `d = 0` it is the single-input `1 − C P` above). A
+//! crossing is a `z = e^{jθ}` where one of its two roots `C` gives a real positive `K`
+//! (`K = C T z/((k_p T + k_v) z − k_v)` in [`GainMode::Scale`], `K = C − k_v (z − 1)/(T z)` in
+//! [`GainMode::Kp`]). [`max_stable_gain`] follows both roots over `θ ∈ (0, π]` on a grid fine
+//! enough for the phase `2dθ` of the delay (`4000 + 400 d` uniform points and 2000 logarithmic
+//! ones from `10⁻⁷ π`), locates each sign change of `Im K` by bisection in `θ`, takes `z = −1`
+//! (where the roots are real) as a candidate too, and from there proceeds as without delay: the
+//! eigenvalues of the full closed loop (`6 + 2d` states) just past each candidate decide, and
+//! the limit is refined by bisection of the spectral radius. Condition (9) is a result for the
+//! undelayed loop and is not evaluated with delay. [`max_stable_period`] is not defined with a
+//! delay (the period would change the delay's number of periods) and is an error.
+//!
 //! ## Longest stable period
 //! The period does not enter affinely, so [`max_stable_period`] scans `T` geometrically (×1.05)
 //! from `10⁻⁶` s until the loop is unstable and bisects `ρ(T) − 1` to `10⁻¹⁰` relative; it then
@@ -44,10 +67,12 @@
 
 use crate::error::{ModelError, Result};
 use crate::params::{Environment, HumanImpedance, MasterSlave, PebGains};
-use crate::peb::{peb_two_port, sampled_peb_closed_loop, sampled_peb_loop};
+use crate::peb::{
+    peb_two_port, sampled_peb_closed_loop_delayed, sampled_peb_loop, terminated_bodies, Body,
+};
 use crate::twoport::Llewellyn;
 use num_complex::Complex64 as C64;
-use teleop_lti::{linalg, Poly, Ss};
+use teleop_lti::{linalg, Discretization, Poly, Ss, Tf};
 
 /// A sampled PEB set-up: robots, terminations, position ratio and sampling period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +87,8 @@ pub struct SampledSetup {
     pub n_p: f64,
     /// Sampling period T, s.
     pub dt: f64,
+    /// One-way channel delay in whole sampling periods `d` (each direction; `τ = d T`).
+    pub lag: usize,
 }
 
 impl SampledSetup {
@@ -128,7 +155,14 @@ fn classify(sys: &Ss, neutral: bool) -> Result<SampledStability> {
 /// Stability of the sampled PEB loop of `setup` with `gains` (master and slave gains may
 /// differ; `gains.n_p` is used).
 pub fn sampled_stability(setup: &SampledSetup, gains: &PebGains) -> Result<SampledStability> {
-    let sys = sampled_peb_closed_loop(&setup.robots, gains, setup.dt, &setup.human, &setup.env)?;
+    let sys = sampled_peb_closed_loop_delayed(
+        &setup.robots,
+        gains,
+        setup.dt,
+        setup.lag,
+        &setup.human,
+        &setup.env,
+    )?;
     classify(&sys, setup.has_neutral_mode())
 }
 
@@ -284,8 +318,12 @@ fn crossings(p0: &Poly, p1: &Poly) -> Result<Vec<(f64, f64)>> {
 /// Errors: invalid parameters; the loop is unstable already at small gains
 /// ([`ModelError::Invalid`]).
 pub fn max_stable_gain(setup: &SampledSetup, mode: GainMode) -> Result<MaxStableGain> {
-    let (p0, p1) = affine_charpoly(setup, mode)?;
-    let cands = crossings(&p0, &p1)?;
+    let cands = if setup.lag == 0 {
+        let (p0, p1) = affine_charpoly(setup, mode)?;
+        crossings(&p0, &p1)?
+    } else {
+        delayed_crossings(setup, mode)?
+    };
     let rho = |k: f64| -> Result<f64> {
         let (kp, kv) = mode.gains(k);
         Ok(sampled_stability(setup, &setup.equal_gains(kp, kv))?.spectral_radius)
@@ -296,7 +334,12 @@ pub fn max_stable_gain(setup: &SampledSetup, mode: GainMode) -> Result<MaxStable
             "the sampled loop is unstable already at the small gain {small}"
         )));
     }
-    let c9 = condition9_gain(setup, mode)?;
+    // condition (9) is a result for the undelayed loop
+    let c9 = if setup.lag == 0 {
+        condition9_gain(setup, mode)?
+    } else {
+        None
+    };
     let mut limit = None;
     for (i, &(k, theta)) in cands.iter().enumerate() {
         // just past the crossing (before the next one): a root that crosses outwards makes
@@ -340,9 +383,143 @@ pub fn max_stable_gain(setup: &SampledSetup, mode: GainMode) -> Result<MaxStable
         gain: Some(gain),
         crossing_frequency: Some(theta / setup.dt),
         crossings: cands.iter().map(|c| c.0).collect(),
-        condition9_at_limit: Some(condition9(&setup.robots, kp, kv, setup.dt)?),
+        condition9_at_limit: if setup.lag == 0 {
+            Some(condition9(&setup.robots, kp, kv, setup.dt)?)
+        } else {
+            None
+        },
         condition9_gain: c9,
     })
+}
+
+/// The ZOH transfer from the force on `body` to its position, period `dt`.
+fn zoh_position(body: Body, dt: f64) -> Result<Tf> {
+    let ss = body
+        .to_ss(&[("u", 1.0)], "x", "v")?
+        .c2d(dt, Discretization::Zoh)?;
+    Ok(ss.select(&[0], &[0])?.to_tf()?)
+}
+
+/// The two roots `K` of the delayed characteristic equation at `z = e^{jθ}` (module
+/// documentation), non-finite where a root is infinite.
+struct DelayedLocus {
+    g_m: Tf,
+    g_s: Tf,
+    n_p: f64,
+    dt: f64,
+    lag: f64,
+    mode: GainMode,
+}
+
+impl DelayedLocus {
+    fn roots(&self, theta: f64) -> [C64; 2] {
+        let z = C64::from_polar(1.0, theta);
+        let (gm, gs) = (self.g_m.eval(z), self.g_s.eval(z));
+        let d2 = C64::from_polar(1.0, -2.0 * self.lag * theta);
+        let a = self.n_p * gm * gs * (1.0 - d2);
+        let b = self.n_p * gm + gs;
+        // a C² + b C + 1 = 0 without cancellation: q = −(b ± √(b² − 4a))/2, C = q/a, 1/q
+        let sq = (b * b - 4.0 * a).sqrt();
+        let sq = if (b.conj() * sq).re >= 0.0 { sq } else { -sq };
+        let q = -(b + sq) / 2.0;
+        let t = self.dt;
+        [q / a, 1.0 / q].map(|c| match self.mode {
+            GainMode::Scale { kp, kv } => c * t * z / ((kp * t + kv) * z - kv),
+            GainMode::Kp { kv } => c - kv * (z - 1.0) / (t * z),
+        })
+    }
+
+    /// The roots at `theta` ordered to continue `prev` (nearest pairing).
+    fn follow(&self, theta: f64, prev: [C64; 2]) -> [C64; 2] {
+        let r = self.roots(theta);
+        let dist = |x: C64, y: C64| {
+            let d = (x - y).norm();
+            if d.is_finite() {
+                d
+            } else {
+                f64::INFINITY
+            }
+        };
+        let straight = dist(r[0], prev[0]) + dist(r[1], prev[1]);
+        let swapped = dist(r[1], prev[0]) + dist(r[0], prev[1]);
+        if swapped < straight {
+            [r[1], r[0]]
+        } else {
+            r
+        }
+    }
+}
+
+/// Positive real gains where a root of the delayed sampled loop (`setup.lag ≥ 1`) lies on the
+/// unit circle, with the angle of that root (module documentation).
+fn delayed_crossings(setup: &SampledSetup, mode: GainMode) -> Result<Vec<(f64, f64)>> {
+    let (m, s) = terminated_bodies(&setup.robots, &setup.human, &setup.env)?;
+    let locus = DelayedLocus {
+        g_m: zoh_position(m, setup.dt)?,
+        g_s: zoh_position(s, setup.dt)?,
+        n_p: setup.n_p,
+        dt: setup.dt,
+        lag: setup.lag as f64,
+        mode,
+    };
+    let pi = std::f64::consts::PI;
+    let uniform = 4000 + 400 * setup.lag;
+    let mut grid: Vec<f64> = (1..=uniform)
+        .map(|i| pi * i as f64 / uniform as f64)
+        .collect();
+    grid.extend((0..2000).map(|i| pi * 10f64.powf(-7.0 + 7.0 * i as f64 / 2000.0)));
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    let mut out: Vec<(f64, f64)> = vec![];
+    let push = |k: C64, theta: f64, out: &mut Vec<(f64, f64)>| {
+        if k.re.is_finite()
+            && k.re > 0.0
+            && k.im.abs() <= 1e-6 * k.re
+            && !out.iter().any(|(g, _)| (g - k.re).abs() <= 1e-9 * k.re)
+        {
+            out.push((k.re, theta));
+        }
+    };
+    // z = −1: real coefficients, a real root is a crossing
+    for k in locus.roots(pi) {
+        if k.im == 0.0 || k.im.abs() <= 1e-12 * k.norm() {
+            push(C64::new(k.re, 0.0), pi, &mut out);
+        }
+    }
+    let mut prev = locus.roots(grid[0]);
+    for w in grid.windows(2) {
+        let next = locus.follow(w[1], prev);
+        for b in 0..2 {
+            let (ka, kb) = (prev[b], next[b]);
+            if !(ka.im.is_finite() && kb.im.is_finite()) || (ka.im > 0.0) == (kb.im > 0.0) {
+                continue;
+            }
+            // bisection in θ along the branch
+            let (mut lo, mut hi, mut klo) = (w[0], w[1], ka);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                let r = locus.roots(mid);
+                let km = if (r[0] - klo).norm() <= (r[1] - klo).norm() {
+                    r[0]
+                } else {
+                    r[1]
+                };
+                if (km.im > 0.0) == (klo.im > 0.0) {
+                    lo = mid;
+                    klo = km;
+                } else {
+                    hi = mid;
+                }
+            }
+            push(klo, 0.5 * (lo + hi), &mut out);
+        }
+        prev = next;
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
 }
 
 /// Bisection of `ρ(x) < 1` between a stable `lo` and an unstable `hi`, to `10⁻¹⁰` relative.
@@ -371,8 +548,16 @@ pub struct MaxStablePeriod {
 /// (geometric scan and bisection of the spectral radius; module documentation). `setup.dt` is
 /// ignored.
 ///
-/// Errors: invalid parameters; unstable already at `T = 10⁻⁶` s.
+/// Errors: invalid parameters; unstable already at `T = 10⁻⁶` s; a channel delay
+/// (`setup.lag > 0`).
 pub fn max_stable_period(setup: &SampledSetup, gains: &PebGains) -> Result<MaxStablePeriod> {
+    if setup.lag > 0 {
+        return Err(ModelError::Invalid(format!(
+            "not searched: with a channel delay of {} periods a longer period would change \
+             the delay's number of periods",
+            teleop_lti::message::count(setup.lag as u64)
+        )));
+    }
     let rho = |dt: f64| -> Result<f64> {
         let s = SampledSetup { dt, ..*setup };
         Ok(sampled_stability(&s, gains)?.spectral_radius)

@@ -314,6 +314,48 @@ impl SamplingSpec {
     }
 }
 
+/// The longest channel delay of a sampled scenario, in sampling periods: each period of delay
+/// adds two states (one per direction) to the sampled loop, whose eigenvalues every analysis
+/// computes densely.
+pub const MAX_SAMPLED_DELAY_PERIODS: usize = 200;
+
+/// The channel delay `delay` (s) of a sampled scenario as a whole number `d` of sampling
+/// periods `period` (s): the sampled loop models it exactly as `z^{−d}` in each direction
+/// ([`crate::peb`]). A delay within a relative `10⁻⁹` of `d · period` is taken as `d`
+/// periods; any other delay, or more than [`MAX_SAMPLED_DELAY_PERIODS`] periods, is an error
+/// whose message gives the nearest allowed delays.
+pub fn delay_periods(delay: f64, period: f64) -> Result<usize, String> {
+    use teleop_lti::error::compact;
+    let ratio = delay / period;
+    let max = MAX_SAMPLED_DELAY_PERIODS;
+    if !ratio.is_finite() || ratio > max as f64 + 0.5 {
+        return Err(format!(
+            "{} s is {} sampling periods of {} s: at most {} periods ({} s) are modelled",
+            compact(delay),
+            compact(ratio),
+            compact(period),
+            teleop_lti::message::count(max as u64),
+            compact(max as f64 * period)
+        ));
+    }
+    let n = ratio.round();
+    if (ratio - n).abs() > 1e-9 * n.max(1.0) {
+        let (lo, hi) = (ratio.floor(), ratio.ceil());
+        return Err(format!(
+            "{} s is {} sampling periods of {} s: a sampled scenario's delay must be a whole \
+             multiple of sampling.period (nearest: {} s = {} periods, or {} s = {} periods)",
+            compact(delay),
+            compact(ratio),
+            compact(period),
+            compact(lo * period),
+            compact(lo),
+            compact(hi * period),
+            compact(hi)
+        ));
+    }
+    Ok(n as usize)
+}
+
 /// The analysis frequency grid: an explicit list, or `points` log-spaced values from `w_min` to
 /// `w_max` (rad/s). Defaults: 400 points from 0.01 to 1000 rad/s (capped below the Nyquist
 /// frequency for sampled scenarios).
@@ -573,6 +615,16 @@ impl Scenario {
         let s = Scenario::from_toml(src)?;
         s.validate(src)?;
         Ok(s)
+    }
+
+    /// The channel delay of a sampled scenario in whole sampling periods ([`delay_periods`]);
+    /// `None` for a continuous scenario. Errors as [`delay_periods`] (a validated scenario has
+    /// none).
+    pub fn sampled_lag(&self) -> Result<Option<usize>, String> {
+        match &self.sampling {
+            Some(s) => delay_periods(self.channel.delay, s.period).map(Some),
+            None => Ok(None),
+        }
     }
 
     /// The frequency grid of the analysis, rad/s.
@@ -852,6 +904,7 @@ impl Scenario {
                     ),
                 ));
             }
+            delay_periods(d, s.period).map_err(|m| err(Some("channel"), Some("delay"), m))?;
         }
         self.validate_grid(src)?;
         crate::uncertainty::validate_uncertainty(self, src)?;

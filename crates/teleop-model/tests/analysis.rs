@@ -292,8 +292,103 @@ fn sampled_report_gives_the_longest_stable_period() {
             env: s.environment.unwrap(),
             n_p: gains.n_p,
             dt,
+            lag: 0,
         };
         sampled_stability(&setup, &gains).unwrap().stable
     };
     assert!(at(0.999 * t) && !at(1.001 * t), "limit {t}");
+}
+
+/// The sampled example's text with `[channel] delay` replaced.
+fn sampled_with_delay(delay: &str) -> String {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/robot_peb_sampled.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.contains("delay = 0.0 "));
+    text.replace("delay = 0.0 ", &format!("delay = {delay} "))
+}
+
+/// Issue 14 class 1: a sampled scenario's delay used to be dropped (analysis identical to
+/// delay = 0). A whole number of periods is now in the loop — 2 states per period, a different
+/// spectral radius, gain limit and two-port — and the undelayed analysis is unchanged.
+#[test]
+fn hardening_class1_sampled_delay_is_not_dropped() {
+    let at = |delay: &str| {
+        let s = Scenario::parse(&sampled_with_delay(delay)).unwrap();
+        analyze(&s, &coarse()).unwrap()
+    };
+    let (r0, r1) = (at("0.0"), at("0.01"));
+    let (s0, s1) = (r0.sampled.as_ref().unwrap(), r1.sampled.as_ref().unwrap());
+    assert_eq!((s0.lag, s1.lag), (0, 10));
+    assert_eq!(
+        s1.stability.eigenvalues.len(),
+        s0.stability.eigenvalues.len() + 20
+    );
+    assert_ne!(s0.stability.spectral_radius, s1.stability.spectral_radius);
+    let (k0, k1) = (
+        s0.max_stable_gain.as_ref().unwrap().gain.unwrap(),
+        s1.max_stable_gain.as_ref().unwrap().gain.unwrap(),
+    );
+    assert!(k1 < 0.9 * k0, "delayed limit {k1}, undelayed {k0}");
+    // the limit is where the delayed loop's eigenvalues leave the unit disc
+    let sc = Scenario::parse(&sampled_with_delay("0.01")).unwrap();
+    let setup = teleop_model::sampled::SampledSetup {
+        robots: sc.master_slave.unwrap(),
+        human: sc.human.unwrap(),
+        env: sc.environment.unwrap(),
+        n_p: 1.0,
+        dt: 1e-3,
+        lag: 10,
+    };
+    let p = sc.peb.unwrap();
+    let stable = |f: f64| {
+        let g = teleop_model::params::PebGains {
+            kp_m: f * p.kp_m,
+            kv_m: f * p.kv_m,
+            kp_s: f * p.kp_s,
+            kv_s: f * p.kv_s,
+            n_p: p.n_p,
+        };
+        teleop_model::sampled::sampled_stability(&setup, &g)
+            .unwrap()
+            .stable
+    };
+    assert!(stable(k1 * (1.0 - 1e-6)) && !stable(k1 * (1.0 + 1e-6)));
+    // the two-port carries the delay too
+    assert_ne!(r0.hybrid.h21, r1.hybrid.h21);
+    // condition (9) (undelayed) is not claimed for the delayed limit
+    assert!(s1
+        .max_stable_gain
+        .as_ref()
+        .unwrap()
+        .condition9_gain
+        .is_none());
+    assert!(s1.max_stable_period.is_none() && s1.max_stable_period_error.is_some());
+}
+
+/// Issue 14 class 1: a delay that is not a whole number of sampling periods is refused (it
+/// cannot be exact in the sampled loop), naming the key and the nearest allowed delays; so is
+/// a delay of more periods than the loop models.
+#[test]
+fn hardening_class1_sampled_delay_off_the_period_grid_is_rejected() {
+    let e = Scenario::parse(&sampled_with_delay("0.0105")).unwrap_err();
+    assert_eq!(e.key, "channel.delay");
+    assert!(e.line.is_some());
+    for part in [
+        "multiple of sampling.period",
+        "0.01 s = 10 periods",
+        "0.011 s = 11 periods",
+    ] {
+        assert!(e.message.contains(part), "{}", e.message);
+    }
+    for huge in ["1e300", "0.2011", "1e9"] {
+        let e = Scenario::parse(&sampled_with_delay(huge)).unwrap_err();
+        assert_eq!(e.key, "channel.delay", "{huge}");
+        assert!(e.message.contains("at most 200 periods"), "{}", e.message);
+    }
+    // a delay within 1e-9 relative of a whole number of periods is that number
+    let s = Scenario::parse(&sampled_with_delay("0.0100000000001")).unwrap();
+    assert_eq!(s.sampled_lag(), Ok(Some(10)));
+    let s = Scenario::parse(&sampled_with_delay("0.2")).unwrap();
+    assert_eq!(s.sampled_lag(), Ok(Some(200)));
 }

@@ -159,6 +159,7 @@ fn tradeoff_setup() -> SampledSetup {
         },
         n_p: 1.0,
         dt: 1e-3,
+        lag: 0,
     }
 }
 

@@ -149,6 +149,7 @@ impl PebSampling {
             },
             n_p: 1.0,
             dt: period,
+            lag: 0,
         }
     }
 

@@ -37,6 +37,14 @@
 //! [`teleop_model::peb::sampled_peb_closed_loop`]) to rounding — the test of
 //! `tests/robot_loop.rs`. The sampling period must be a whole number of base steps. The step
 //! does not allocate.
+//!
+//! ## Channel delay (sampled control)
+//! [`RobotLoop::new_delayed`] delays each direction by `d` whole sampling periods: each side
+//! sends its sampled position, which arrives `d` samples later, and each controller acts on its
+//! own error, `e_m[j] = n_p x_m[j] − x_s[j − d]` at the master and `e_s[j] = n_p x_m[j − d] −
+//! x_s[j]` at the slave (the positions received before the first arrival are those at rest,
+//! zero, or the state set by [`RobotLoop::set_state`]), as in
+//! [`teleop_model::peb::sampled_peb_closed_loop_delayed`].
 
 use crate::error::{non_negative, positive, whole_steps, Result, SimError};
 use crate::recorder::Recorder;
@@ -148,8 +156,15 @@ pub struct RobotLoop {
     x: [f64; 4],
     /// The held controller forces `u_m`, `u_s` (sampled control).
     held: [f64; 2],
-    /// The previous sampled error `e[j − 1]`.
-    e_prev: f64,
+    /// The previous sampled errors `e_m[j − 1]`, `e_s[j − 1]` of the two controllers.
+    e_prev: [f64; 2],
+    /// The channel delay in sampling periods `d` (sampled control).
+    lag: usize,
+    /// The positions in flight: `x_m` at `sent[i]`, `x_s` at `sent[lag + i]`, sample `j` in
+    /// slot `j mod d`.
+    sent: Vec<f64>,
+    /// Controller sample counter `j`.
+    j: usize,
     k: usize,
 }
 
@@ -268,7 +283,29 @@ impl RobotLoop {
     /// Errors: a parameter out of range (naming it), a sampling period that is not a whole
     /// number of base steps, a failed discretisation.
     pub fn new(setup: &RobotSetup) -> Result<Self> {
+        Self::new_delayed(setup, 0)
+    }
+
+    /// [`RobotLoop::new`] with a channel delay of `lag` sampling periods in each direction (see
+    /// the [module documentation](self#channel-delay-sampled-control)).
+    ///
+    /// Errors: as [`RobotLoop::new`]; a delay with continuous control or of more than
+    /// [`teleop_model::scenario::MAX_SAMPLED_DELAY_PERIODS`] periods.
+    pub fn new_delayed(setup: &RobotSetup, lag: usize) -> Result<Self> {
         setup.validate()?;
+        let max = teleop_model::scenario::MAX_SAMPLED_DELAY_PERIODS;
+        if lag > 0 && setup.control == PebControl::Continuous {
+            return Err(SimError::Invalid(
+                "a channel delay in sampling periods needs sampled control".into(),
+            ));
+        }
+        if lag > max {
+            return Err(SimError::Invalid(format!(
+                "a channel delay of {} sampling periods: at most {} are modelled",
+                teleop_lti::message::count(lag as u64),
+                teleop_lti::message::count(max as u64)
+            )));
+        }
         let mut modes = [Mode {
             a: [0.0; 16],
             b: [0.0; 16],
@@ -298,7 +335,10 @@ impl RobotLoop {
             ratio,
             x: [0.0; 4],
             held: [0.0; 2],
-            e_prev: 0.0,
+            e_prev: [0.0; 2],
+            lag,
+            sent: vec![0.0; 2 * lag],
+            j: 0,
             k: 0,
         })
     }
@@ -313,11 +353,16 @@ impl RobotLoop {
         self.x
     }
 
-    /// Set the state `[x_m, v_m, x_s, v_s]` (the controller memory `e[j−1]` is set to the
-    /// state's error, so a set state does not kick the derivative term).
+    /// Set the state `[x_m, v_m, x_s, v_s]` (the controller memories `e[j−1]` are set to the
+    /// state's error and the positions in flight to the state's, as if at rest there, so a set
+    /// state does not kick the derivative term).
     pub fn set_state(&mut self, x: [f64; 4]) {
         self.x = x;
-        self.e_prev = self.setup.gains.n_p * x[0] - x[2];
+        let e = self.setup.gains.n_p * x[0] - x[2];
+        self.e_prev = [e, e];
+        let (m, s) = self.sent.split_at_mut(self.lag);
+        m.fill(x[0]);
+        s.fill(x[2]);
     }
 
     /// The wall force and contact flag at the current state.
@@ -348,9 +393,24 @@ impl RobotLoop {
             }
             PebControl::Sampled { period } => {
                 if self.k.is_multiple_of(self.ratio) {
-                    let de = (e - self.e_prev) / period;
-                    self.held = [-(g.kp_m * e + g.kv_m * de), g.kp_s * e + g.kv_s * de];
-                    self.e_prev = e;
+                    let (e_m, e_s) = if self.lag == 0 {
+                        (e, e)
+                    } else {
+                        // x_m[j − d], x_s[j − d] arrive; x_m[j], x_s[j] are sent
+                        let slot = self.j % self.lag;
+                        let (xm_d, xs_d) = (self.sent[slot], self.sent[self.lag + slot]);
+                        self.sent[slot] = self.x[0];
+                        self.sent[self.lag + slot] = self.x[2];
+                        (g.n_p * self.x[0] - xs_d, g.n_p * xm_d - self.x[2])
+                    };
+                    let de_m = (e_m - self.e_prev[0]) / period;
+                    let de_s = (e_s - self.e_prev[1]) / period;
+                    self.held = [
+                        -(g.kp_m * e_m + g.kv_m * de_m),
+                        g.kp_s * e_s + g.kv_s * de_s,
+                    ];
+                    self.e_prev = [e_m, e_s];
+                    self.j += 1;
                 }
                 (self.held[0], self.held[1])
             }

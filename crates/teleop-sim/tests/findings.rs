@@ -76,6 +76,7 @@ fn sampled_peb_diverges_above_the_analysed_limit_the_continuous_loop_does_not() 
         env: s.environment.unwrap(),
         n_p: g.n_p,
         dt: s.sampling.as_ref().unwrap().period,
+        lag: 0,
     };
     let limit = max_stable_gain(
         &setup,

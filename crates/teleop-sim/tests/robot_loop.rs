@@ -231,3 +231,263 @@ fn bad_parameters_name_their_key() {
         .to_string();
     assert!(e.contains("weight"), "{e}");
 }
+
+/// The operator's arm on the master and no environment at the slave.
+fn free_motion() -> (HumanImpedance, Environment) {
+    let arm = HumanImpedance {
+        m_h: 0.1,
+        b_h: 2.0,
+        k_h: 50.0,
+    };
+    (arm, Environment { k_e: 0.0, b_e: 0.0 })
+}
+
+/// ZOH of the body `m ẍ + b ẋ + k x = u` over `t` s, computed here (not by the library): the
+/// exponential of the augmented `[[A, B], [0, 0]] t` by scaling, a 30-term Taylor series and
+/// squaring; returns `Φ` (row-major 2 × 2) and `Γ`.
+fn zoh_body(m: f64, b: f64, k: f64, t: f64) -> ([f64; 4], [f64; 2]) {
+    type M3 = [[f64; 3]; 3];
+    let mul = |x: &M3, y: &M3| -> M3 {
+        let mut z = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                z[i][j] = (0..3).map(|l| x[i][l] * y[l][j]).sum();
+            }
+        }
+        z
+    };
+    let a: M3 = [[0.0, t, 0.0], [-k / m * t, -b / m * t, t / m], [0.0; 3]];
+    let norm = a.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs())) * 3.0;
+    let mut squarings = 0;
+    while norm / 2f64.powi(squarings) > 0.25 {
+        squarings += 1;
+    }
+    let s = 2f64.powi(squarings);
+    let a: M3 = a.map(|r| r.map(|x| x / s));
+    let mut e: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut term = e;
+    for n in 1..30 {
+        term = mul(&term, &a).map(|r| r.map(|x| x / n as f64));
+        for i in 0..3 {
+            for j in 0..3 {
+                e[i][j] += term[i][j];
+            }
+        }
+    }
+    for _ in 0..squarings {
+        e = mul(&e, &e);
+    }
+    ([e[0][0], e[0][1], e[1][0], e[1][1]], [e[0][2], e[1][2]])
+}
+
+/// The state matrix of the sampled PEB loop with a delay of `d` periods each way, built here
+/// from its difference equations: state `[x_m, v_m, x_s, v_s, e_m[k−1], e_s[k−1],
+/// x_m[k−1..k−d], x_s[k−1..k−d]]`, `e_m = x_m − x_s[k−d]`, `e_s = x_m[k−d] − x_s` (n_p = 1),
+/// `u_m = −(k_p e_m + k_v Δe_m/T)`, `u_s = k_p e_s + k_v Δe_s/T`.
+fn delayed_loop_matrix(
+    master: (f64, f64, f64),
+    slave: (f64, f64, f64),
+    kp: f64,
+    kv: f64,
+    t: f64,
+    d: usize,
+) -> Mat<f64> {
+    let n = 6 + 2 * d;
+    let (pm, gm) = zoh_body(master.0, master.1, master.2, t);
+    let (ps, gs) = zoh_body(slave.0, slave.1, slave.2, t);
+    // x_m[k − i] at 6 + i − 1, x_s[k − i] at 6 + d + i − 1
+    let (rm, rs) = (|i: usize| 6 + i - 1, move |i: usize| 6 + d + i - 1);
+    let unit = |j: usize| {
+        (0..n)
+            .map(|i| f64::from(u8::from(i == j)))
+            .collect::<Vec<_>>()
+    };
+    let lin = |terms: &[(f64, &Vec<f64>)]| -> Vec<f64> {
+        (0..n)
+            .map(|i| terms.iter().map(|(c, v)| c * v[i]).sum())
+            .collect()
+    };
+    let (xm, vm, xs, vs, prm, prs) = (unit(0), unit(1), unit(2), unit(3), unit(4), unit(5));
+    let (xm_d, xs_d) = (unit(rm(d)), unit(rs(d)));
+    let e_m = lin(&[(1.0, &xm), (-1.0, &xs_d)]);
+    let e_s = lin(&[(1.0, &xm_d), (-1.0, &xs)]);
+    let u_m = lin(&[(-(kp + kv / t), &e_m), (kv / t, &prm)]);
+    let u_s = lin(&[(kp + kv / t, &e_s), (-kv / t, &prs)]);
+    let mut rows = vec![
+        lin(&[(pm[0], &xm), (pm[1], &vm), (gm[0], &u_m)]),
+        lin(&[(pm[2], &xm), (pm[3], &vm), (gm[1], &u_m)]),
+        lin(&[(ps[0], &xs), (ps[1], &vs), (gs[0], &u_s)]),
+        lin(&[(ps[2], &xs), (ps[3], &vs), (gs[1], &u_s)]),
+        e_m,
+        e_s,
+    ];
+    for (base, first) in [(rm(1), &xm), (rs(1), &xs)] {
+        rows.push(first.clone());
+        for i in 2..=d {
+            rows.push(unit(base + i - 2));
+        }
+    }
+    Mat::from_fn(n, n, |i, j| rows[i][j])
+}
+
+/// Spectral radius by faer's eigenvalues of the unbalanced matrix (not the library's path).
+fn spectral_radius(a: &Mat<f64>) -> f64 {
+    a.eigenvalues()
+        .unwrap()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+/// The must-show: the largest stable k_p of the sampled PEB loop (free motion under
+/// the arm, k_v = 0.3 N·s/m) at T = 1 ms and 10 ms with d = 5 and 20 periods of delay each way,
+/// from `teleop_model::sampled::max_stable_gain`, agrees to 1e-8 relative with the bisection of
+/// the spectral radius of the loop matrix built and diagonalised in this test, and a simulation
+/// (`RobotLoop`, continuous bodies at a tenth of the period with their own delay lines)
+/// released from a 1 mm offset decays at 0.99 of the limit and grows at 1.01.
+#[test]
+fn hardening_class1_sampled_delay_kp_limit_matches_eigenvalues_and_simulation() {
+    use teleop_model::sampled::{max_stable_gain, GainMode, SampledSetup};
+    use teleop_sim::robot_loop::RobotLoop;
+    let (arm, free) = free_motion();
+    let kv = 0.3;
+    let r = robots();
+    let master = (r.m_m + arm.m_h, r.b_m + arm.b_h, arm.k_h);
+    let slave = (r.m_s, r.b_s, 0.0);
+    for (t, d) in [(1e-3, 5), (1e-3, 20), (1e-2, 5), (1e-2, 20)] {
+        let rho = |kp: f64| spectral_radius(&delayed_loop_matrix(master, slave, kp, kv, t, d));
+        // independent limit: the first loss of stability on a ×1.02 scan, then bisection
+        let mut lo = 1e-2;
+        assert!(rho(lo) < 1.0, "T {t} d {d}: unstable at k_p = {lo}");
+        while rho(lo * 1.02) < 1.0 {
+            lo *= 1.02;
+            assert!(lo < 1e8, "T {t} d {d}: no limit found");
+        }
+        let mut hi = lo * 1.02;
+        while hi - lo > 1e-11 * hi {
+            let mid = 0.5 * (lo + hi);
+            if rho(mid) < 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let independent = 0.5 * (lo + hi);
+        let setup = SampledSetup {
+            robots: r,
+            human: arm,
+            env: free,
+            n_p: 1.0,
+            dt: t,
+            lag: d,
+        };
+        let lib = max_stable_gain(&setup, GainMode::Kp { kv })
+            .unwrap()
+            .gain
+            .expect("a limit");
+        assert!(
+            (lib - independent).abs() <= 1e-8 * independent,
+            "T {t} d {d}: library {lib}, independent {independent}"
+        );
+        // the delay matters: the undelayed limit is another number
+        let undelayed = max_stable_gain(&SampledSetup { lag: 0, ..setup }, GainMode::Kp { kv })
+            .unwrap()
+            .gain
+            .unwrap();
+        assert!((undelayed - lib).abs() > 1e-3 * lib, "T {t} d {d}");
+        // simulation: long enough for the slower of ρ(0.99 K), ρ(1.01 K) to change the
+        // amplitude by 50×
+        let rate = [0.99, 1.01]
+            .map(|f| rho(f * lib).ln().abs())
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        let samples = ((50f64.ln() / rate).ceil() as usize).clamp(2000, 400_000);
+        for (factor, grows) in [(0.99, false), (1.01, true)] {
+            let setup = RobotSetup {
+                robots: r,
+                gains: gains(factor * lib, kv),
+                arm,
+                weight: 0.0,
+                wall: None,
+                control: PebControl::Sampled { period: t },
+                dt: t / 10.0,
+            };
+            let mut lp = RobotLoop::new_delayed(&setup, d).unwrap();
+            lp.set_state([1e-3, 0.0, 0.0, 0.0]);
+            let steps = 10 * samples;
+            let (mut early, mut late) = (0.0f64, 0.0f64);
+            for k in 0..steps {
+                let s = lp.step(0.0);
+                let a = s.x_m.abs().max(s.x_s.abs());
+                assert!(a.is_finite());
+                if (steps / 10..2 * steps / 10).contains(&k) {
+                    early = early.max(a);
+                } else if k >= 9 * steps / 10 {
+                    late = late.max(a);
+                }
+            }
+            let ratio = late / early;
+            if grows {
+                assert!(ratio > 3.0, "T {t} d {d} ×{factor}: ratio {ratio}");
+            } else {
+                assert!(ratio < 1.0 / 3.0, "T {t} d {d} ×{factor}: ratio {ratio}");
+            }
+        }
+        eprintln!("T {t} s, d {d}: k_p limit {lib} N/m (independent {independent}, undelayed {undelayed}), {samples} samples");
+    }
+}
+
+/// The library's delayed sampled loop (`sampled_peb_closed_loop_delayed`, delay lines as
+/// states) is the simulated delayed loop (`RobotLoop::new_delayed`, ring buffers, bodies at a
+/// tenth of the period) at the sampling instants, to rounding.
+#[test]
+fn hardening_class1_sampled_delay_loop_is_the_simulated_delayed_loop() {
+    use teleop_model::peb::sampled_peb_closed_loop_delayed;
+    use teleop_sim::robot_loop::RobotLoop;
+    let (arm, free) = free_motion();
+    let (period, dt, d) = (1e-3, 1e-4, 7);
+    let setup = RobotSetup {
+        robots: robots(),
+        gains: gains(100.0, 0.2),
+        arm,
+        weight: 0.0,
+        wall: None,
+        control: PebControl::Sampled { period },
+        dt,
+    };
+    let n = 1500;
+    let stride = (period / dt).round() as usize;
+    let mut lp = RobotLoop::new_delayed(&setup, d).unwrap();
+    let (mut xm, mut xs) = (vec![], vec![]);
+    for j in 0..n {
+        // a force held over each period
+        let f = force().position(j as f64 * period);
+        for i in 0..stride {
+            let s = lp.step(f);
+            if i == 0 {
+                xm.push(s.x_m);
+                xs.push(s.x_s);
+            }
+        }
+    }
+    let sys =
+        sampled_peb_closed_loop_delayed(&robots(), &setup.gains, period, d, &arm, &free).unwrap();
+    assert_eq!(sys.nstates(), 6 + 2 * d);
+    let u = Mat::<f64>::from_fn(n, 2, |j, c| {
+        if c == 0 {
+            force().position(j as f64 * period)
+        } else {
+            0.0
+        }
+    });
+    let reference = lsim(&sys, &u, period, &vec![0.0; sys.nstates()]).unwrap();
+    let rx: Vec<f64> = (0..n).map(|j| reference.y[(j, 2)]).collect();
+    let rs: Vec<f64> = (0..n).map(|j| reference.y[(j, 3)]).collect();
+    assert!(rel(&xm, &rx) < 1e-6, "x_m {:e}", rel(&xm, &rx));
+    assert!(rel(&xs, &rs) < 1e-6, "x_s {:e}", rel(&xs, &rs));
+    // and the delay is in it: the undelayed loop differs
+    let sys0 = sampled_peb_closed_loop(&robots(), &setup.gains, period, &arm, &free).unwrap();
+    let r0 = lsim(&sys0, &u, period, &vec![0.0; sys0.nstates()]).unwrap();
+    let r0s: Vec<f64> = (0..n).map(|j| r0.y[(j, 3)]).collect();
+    assert!(rel(&r0s, &rs) > 1e-3, "{:e}", rel(&r0s, &rs));
+}

@@ -267,3 +267,32 @@ fn with_delay_the_simulation_converges_to_the_continuous_delay_model_at_first_or
         "observed order {order} ({e2} / {e1})"
     );
 }
+
+/// Issue 14 class 1: `teleop simulate` of a sampled scenario used to ignore `[channel] delay`.
+/// With 20 periods each way the slave lags the master by about the delay, the run differs from
+/// the undelayed one, and the undelayed run is the same as before (the loop without delay
+/// lines).
+#[test]
+fn hardening_class1_sampled_delay_changes_the_simulation() {
+    let (_, s0) = examples()
+        .into_iter()
+        .find(|(n, _)| n == "robot_peb_sampled.toml")
+        .unwrap();
+    assert_eq!(s0.channel.delay, 0.0);
+    let mut s1 = s0.clone();
+    s1.channel.delay = 0.02;
+    let (r0, r1) = (simulate(&s0).unwrap(), simulate(&s1).unwrap());
+    let (x0, x1) = (r0.column("x_s").unwrap(), r1.column("x_s").unwrap());
+    assert_eq!(x0.len(), x1.len());
+    let diff = x0
+        .iter()
+        .zip(x1)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff > 1e-5, "max |Δx_s| {diff:e}");
+    let (l0, l1) = (
+        r0.metrics().unwrap().lag.unwrap().lag,
+        r1.metrics().unwrap().lag.unwrap().lag,
+    );
+    assert!((l1 - l0 - 0.02).abs() < 0.01, "lags {l0} s, {l1} s");
+}

@@ -192,6 +192,7 @@ pub fn report_json(scenario: Value, r: &Report) -> Value {
         "routh_hurwitz": r.routh_hurwitz.map(|c| json!({"value": c.value, "holds": c.holds})),
         "sampled": r.sampled.as_ref().map(|s| json!({
             "period": s.period,
+            "delay_periods": s.lag,
             "stable": s.stability.stable,
             "spectral_radius": s.stability.spectral_radius,
             "eigenvalues": clist(&s.stability.eigenvalues),
@@ -299,7 +300,16 @@ pub fn report_text(source: &str, r: &Report) -> String {
         out.push('\n');
         line(
             &mut out,
-            format!("sampled control, T = {} s:", num(s.period)),
+            if s.lag == 0 {
+                format!("sampled control, T = {} s:", num(s.period))
+            } else {
+                format!(
+                    "sampled control, T = {} s, channel delay {} periods each way (z^-{}, exact):",
+                    num(s.period),
+                    s.lag,
+                    s.lag
+                )
+            },
         );
         line(
             &mut out,
@@ -369,10 +379,15 @@ pub fn report_text(source: &str, r: &Report) -> String {
         line(
             &mut out,
             format!(
-                "  eq. 9 at the scenario's gains: b_m b_s/(b_m+b_s) = {} {} k_p T/2 + k_v = {}",
+                "  eq. 9 at the scenario's gains: b_m b_s/(b_m+b_s) = {} {} k_p T/2 + k_v = {}{}",
                 num(s.condition9.lhs),
                 if s.condition9.holds { ">" } else { "<=" },
-                num(s.condition9.rhs)
+                num(s.condition9.rhs),
+                if s.lag == 0 {
+                    ""
+                } else {
+                    " (a condition for the undelayed loop: it does not cover the delay)"
+                }
             ),
         );
     }
