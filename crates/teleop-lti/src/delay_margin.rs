@@ -207,25 +207,7 @@ impl DelaySs {
             });
         }
         let k_all = self.ndelays();
-        let c: Vec<f64> = match &options.multipliers {
-            None => vec![1.0; k_all],
-            Some(c) => {
-                if c.len() != k_all {
-                    return Err(LtiError::Dimension {
-                        what: "delay multipliers (one per delay channel)".into(),
-                        expected: k_all,
-                        got: c.len(),
-                    });
-                }
-                c.clone()
-            }
-        };
-        if let Some(bad) = c.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-            return Err(LtiError::InvalidArgument {
-                name: "multipliers".into(),
-                reason: format!("delay multipliers must be finite and >= 0, got {bad}"),
-            });
-        }
+        let c = checked_multipliers(k_all, options.multipliers.as_deref())?;
         let blocks = LoopBlocks::of(self);
         let unit = RetardedDde::from_blocks(&blocks, &c)?;
         let at_zero = RetardedDde::from_blocks(&blocks, &vec![0.0; k_all])?;
@@ -360,8 +342,34 @@ impl DelaySs {
     }
 }
 
+/// The delay multipliers `c_i` of `k_all` channels (all 1 for `None`). Errors:
+/// [`LtiError::Dimension`] for the wrong count, [`LtiError::InvalidArgument`] for a value that
+/// is not finite and `≥ 0`.
+pub(crate) fn checked_multipliers(k_all: usize, multipliers: Option<&[f64]>) -> Result<Vec<f64>> {
+    let c: Vec<f64> = match multipliers {
+        None => vec![1.0; k_all],
+        Some(c) => {
+            if c.len() != k_all {
+                return Err(LtiError::Dimension {
+                    what: "delay multipliers (one per delay channel)".into(),
+                    expected: k_all,
+                    got: c.len(),
+                });
+            }
+            c.to_vec()
+        }
+    };
+    if let Some(bad) = c.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(LtiError::InvalidArgument {
+            name: "multipliers".into(),
+            reason: format!("delay multipliers must be finite and >= 0, got {bad}"),
+        });
+    }
+    Ok(c)
+}
+
 /// Newton on `(τ, s)`: refine the root near `jω` at `τ`, then `τ ← τ − Re s / Re(ds/dτ)`.
-fn polish(unit: &RetardedDde, tau0: f64, w: f64) -> Crossing {
+pub(crate) fn polish(unit: &RetardedDde, tau0: f64, w: f64) -> Crossing {
     let mut tau = tau0;
     let mut s = C64::new(0.0, w);
     let mut dir = direction(unit, tau, s);

@@ -57,6 +57,8 @@ pub mod sim;
 pub use sim::{lsim, DelaySim, History, SimResult};
 pub mod delay_margin;
 pub use delay_margin::{DelayMargin, DelayMarginOptions};
+pub mod switching;
+pub use switching::{SwitchingOptions, SwitchingVerdict};
 pub(crate) mod schur;
 #[cfg(test)]
 mod testgen;

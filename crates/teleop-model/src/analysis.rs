@@ -34,6 +34,7 @@ use num_complex::Complex64 as C64;
 use teleop_lti::dde::SpectrumOptions;
 use teleop_lti::delay_connect::DelayInterconnect;
 use teleop_lti::delay_margin::{DelayMargin, DelayMarginOptions};
+use teleop_lti::switching::SwitchingOptions;
 use teleop_lti::{DelaySs, Mat, Ss, Tf, TimeDomain};
 
 /// Options of [`analyze`].
@@ -57,9 +58,119 @@ pub struct ClosedLoopReport {
     pub rightmost_root: Option<C64>,
     /// The neutral modes at the scenario's delay.
     pub neutral_modes: Vec<C64>,
-    /// How the verdict with delay was obtained: the collocation order and its measured error,
-    /// `None` at zero delay (exact eigenvalues).
+    /// The rightmost roots with delay by collocation (an estimate): the collocation order and
+    /// its measured error, `None` at zero delay (exact eigenvalues).
     pub collocation: Option<CollocationInfo>,
+    /// Which method decided [`ClosedLoopReport::stability`], or why nothing did.
+    pub basis: VerdictBasis,
+}
+
+/// The method that decided the verdict at the scenario's delay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VerdictMethod {
+    /// The exact eigenvalues of the loop (zero delay, or the sampled loop).
+    Eigenvalues,
+    /// The stability-switching argument ([`teleop_lti::switching`]): the zero-delay root count
+    /// and every imaginary-axis crossing below the delay, with its direction.
+    StabilitySwitching,
+    /// Spectral collocation that resolved the whole region of the right half-plane that can
+    /// hold roots.
+    Collocation,
+}
+
+/// How far the verdict at the scenario's delay can be trusted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerdictBasis {
+    /// The method the verdict rests on; `None` when no method decided (the verdict is
+    /// unverified and [`ClosedLoopReport::stability`] is the collocation's estimate).
+    pub method: Option<VerdictMethod>,
+    /// Why stability switching did not decide (also when collocation then did).
+    pub reason: Option<String>,
+    /// `U(0)`: roots in the open right half-plane at zero delay (stability switching).
+    pub unstable_at_zero: Option<usize>,
+    /// A root at `s = 0` at every delay (stability switching).
+    pub zero_root: bool,
+    /// The crossings below the delay, `(τ, ω, Re ds/dτ)` (stability switching).
+    pub crossings_below: Vec<(f64, f64, f64)>,
+    /// The first crossing at or above the delay, `(τ, ω, Re ds/dτ)`.
+    pub next_crossing: Option<(f64, f64, f64)>,
+}
+
+impl VerdictBasis {
+    fn exact() -> Self {
+        VerdictBasis {
+            method: Some(VerdictMethod::Eigenvalues),
+            reason: None,
+            unstable_at_zero: None,
+            zero_root: false,
+            crossings_below: vec![],
+            next_crossing: None,
+        }
+    }
+
+    /// Whether the verdict is a result (some method decided it).
+    pub fn proved(&self) -> bool {
+        self.method.is_some()
+    }
+}
+
+/// The verdict at the scenario's delay `tau` (the delays of `unit` scaled by it): stability
+/// switching first, its crossings checked against the delay margin's sweep; where it cannot
+/// decide, collocation when it resolved the right half-plane; otherwise unverified with the
+/// reason. A collocation estimate with converged roots that contradicts a switching verdict
+/// withdraws it.
+fn delayed_verdict(
+    unit: Option<&DelaySs>,
+    tau: f64,
+    margin: Option<&DelayMargin>,
+    spec: &teleop_lti::DdeSpectrum,
+) -> Result<(Stability, VerdictBasis)> {
+    let estimate = verdict(spec.verdict);
+    let mut basis = VerdictBasis {
+        method: None,
+        reason: None,
+        unstable_at_zero: None,
+        zero_root: false,
+        crossings_below: vec![],
+        next_crossing: None,
+    };
+    let switched = match unit {
+        None => Err("the loop has no delay-scaled form".to_string()),
+        Some(u) => match u.stability_at_delay(tau, &SwitchingOptions::default()) {
+            Ok(v) => Ok(match margin {
+                Some(m) => v.confirm_sweep(&m.crossings),
+                None => v,
+            }),
+            Err(e @ teleop_lti::LtiError::NeutralLoop { .. }) => Err(e.to_string()),
+            Err(e) => return Err(e.into()),
+        },
+    };
+    match switched {
+        Ok(v) => {
+            let triple = |c: &teleop_lti::delay_margin::Crossing| (c.tau, c.frequency, c.direction);
+            basis.unstable_at_zero = Some(v.unstable_at_zero);
+            basis.zero_root = v.zero_root;
+            basis.crossings_below = v.crossings_below.iter().map(triple).collect();
+            basis.next_crossing = v.next_crossing.as_ref().map(triple);
+            match v.verdict.map(verdict) {
+                Some(proved) if spec.converged && proved != estimate => {
+                    basis.reason = Some(format!(
+                        "stability switching says {proved:?}, the converged collocation roots                          say {estimate:?}"
+                    ).to_lowercase());
+                }
+                Some(proved) => {
+                    basis.method = Some(VerdictMethod::StabilitySwitching);
+                    return Ok((proved, basis));
+                }
+                None => basis.reason = v.undecided,
+            }
+        }
+        Err(why) => basis.reason = Some(why),
+    }
+    if spec.complete() {
+        basis.method = Some(VerdictMethod::Collocation);
+    }
+    Ok((estimate, basis))
 }
 
 /// How far the delayed verdict can be trusted.
@@ -71,8 +182,8 @@ pub struct CollocationInfo {
     pub error: f64,
     /// Whether the right half-plane region that can contain roots was fully resolved.
     pub complete: bool,
-    /// Whether the reported roots met the collocation tolerance; when not, the verdict at the
-    /// scenario's delay is unverified and must not be read as a result.
+    /// Whether the reported roots met the collocation tolerance (when not, the roots are rough
+    /// estimates; the verdict rests on [`ClosedLoopReport::basis`] either way).
     pub converged: bool,
 }
 
@@ -399,6 +510,7 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
             stability: stab,
             rightmost_root: rightmost,
             collocation: None,
+            basis: VerdictBasis::exact(),
         };
         sampled_report = Some(SampledReport {
             period: sampling.period,
@@ -412,34 +524,6 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
         (Some(report), None, None)
     } else if let Some(closed) = &d.closed {
         let zero_delay = zero_delay_poles(closed)?;
-        let report = if s.channel.delay == 0.0 {
-            let rightmost = zero_delay
-                .poles
-                .iter()
-                .copied()
-                .max_by(|a, b| a.re.total_cmp(&b.re));
-            ClosedLoopReport {
-                stability: zero_delay.stable,
-                neutral_modes: zero_delay.neutral_modes.clone(),
-                rightmost_root: rightmost,
-                zero_delay,
-                collocation: None,
-            }
-        } else {
-            let spec = closed.loop_spectrum(&SpectrumOptions::default())?;
-            ClosedLoopReport {
-                stability: verdict(spec.verdict),
-                neutral_modes: spec.neutral_modes.clone(),
-                rightmost_root: spec.rightmost().map(|r| r.s),
-                zero_delay,
-                collocation: Some(CollocationInfo {
-                    order: spec.order,
-                    error: spec.collocation_error,
-                    complete: spec.complete(),
-                    converged: spec.converged,
-                }),
-            }
-        };
         let (margin, independent) = match &d.unit_delay {
             Some(unit) => match unit.delay_margin(&DelayMarginOptions::default()) {
                 Ok(margin) => {
@@ -455,6 +539,42 @@ pub fn analyze(s: &Scenario, options: &AnalysisOptions) -> Result<Report> {
                 Err(e) => return Err(e.into()),
             },
             None => (None, None),
+        };
+        let report = if s.channel.delay == 0.0 {
+            let rightmost = zero_delay
+                .poles
+                .iter()
+                .copied()
+                .max_by(|a, b| a.re.total_cmp(&b.re));
+            ClosedLoopReport {
+                stability: zero_delay.stable,
+                neutral_modes: zero_delay.neutral_modes.clone(),
+                rightmost_root: rightmost,
+                zero_delay,
+                collocation: None,
+                basis: VerdictBasis::exact(),
+            }
+        } else {
+            let spec = closed.loop_spectrum(&SpectrumOptions::default())?;
+            let (stability, basis) = delayed_verdict(
+                d.unit_delay.as_ref(),
+                s.channel.delay,
+                margin.as_ref(),
+                &spec,
+            )?;
+            ClosedLoopReport {
+                stability,
+                neutral_modes: spec.neutral_modes.clone(),
+                rightmost_root: spec.rightmost().map(|r| r.s),
+                zero_delay,
+                collocation: Some(CollocationInfo {
+                    order: spec.order,
+                    error: spec.collocation_error,
+                    complete: spec.complete(),
+                    converged: spec.converged,
+                }),
+                basis,
+            }
         };
         (Some(report), margin, independent)
     } else {

@@ -14,6 +14,7 @@ use std::path::Path;
 use teleop_lti::Complex64;
 use teleop_model::analysis::{
     analyze as run_analysis, AnalysisOptions, ClosedLoopReport, Report, SampledReport,
+    VerdictMethod,
 };
 use teleop_model::closed_loop::Stability;
 use teleop_model::Scenario;
@@ -91,10 +92,71 @@ fn fnum(x: f64) -> Value {
     }
 }
 
-/// Whether the verdict at the scenario's delay is backed by converged roots (always at zero
-/// delay, where the poles are exact eigenvalues).
+/// Whether some method decided the verdict at the scenario's delay (always at zero delay,
+/// where the poles are exact eigenvalues).
 fn verified(cl: &ClosedLoopReport) -> bool {
-    cl.collocation.is_none_or(|c| c.converged)
+    cl.basis.proved()
+}
+
+fn method_name(m: Option<VerdictMethod>) -> Option<&'static str> {
+    m.map(|m| match m {
+        VerdictMethod::Eigenvalues => "eigenvalues",
+        VerdictMethod::StabilitySwitching => "stability_switching",
+        VerdictMethod::Collocation => "collocation",
+    })
+}
+
+fn crossing_json(c: &(f64, f64, f64)) -> Value {
+    json!({"tau": fnum(c.0), "frequency": fnum(c.1), "direction": fnum(c.2)})
+}
+
+/// The verdict at the scenario's delay with the method that decided it, in words.
+fn verdict_text(r: &Report, cl: &ClosedLoopReport) -> String {
+    let b = &cl.basis;
+    let tau = num(r.delay);
+    let at = |c: &(f64, f64, f64)| format!("τ = {} s", num(c.0));
+    match b.method {
+        Some(VerdictMethod::Eigenvalues) => stability_name(cl.stability).to_string(),
+        Some(VerdictMethod::StabilitySwitching) => {
+            let u0 = b.unstable_at_zero.unwrap_or(0);
+            let mut why = format!(
+                "{} unstable root{} at τ = 0",
+                u0,
+                if u0 == 1 { "" } else { "s" }
+            );
+            if b.zero_root {
+                why.push_str(", a root at s = 0 at every delay");
+            }
+            if b.crossings_below.is_empty() {
+                why.push_str(&format!(", no imaginary-axis crossing below τ = {tau} s"));
+            } else {
+                let list: Vec<String> = b
+                    .crossings_below
+                    .iter()
+                    .map(|c| format!("{} ({})", at(c), if c.2 > 0.0 { "+2" } else { "-2" }))
+                    .collect();
+                why.push_str(&format!(", crossings at {}", list.join(", ")));
+            }
+            match &b.next_crossing {
+                Some(c) => why.push_str(&format!("; next crossing at {}", at(c))),
+                None => why.push_str("; no crossing at any larger delay"),
+            }
+            format!(
+                "{} (proved by stability switching: {why})",
+                stability_name(cl.stability)
+            )
+        }
+        Some(VerdictMethod::Collocation) => format!(
+            "{} (proved by spectral collocation resolving the whole right half-plane region that can hold roots; stability switching did not decide: {})",
+            stability_name(cl.stability),
+            b.reason.as_deref().unwrap_or("not attempted")
+        ),
+        None => format!(
+            "UNVERIFIED (stability switching cannot decide: {}; the collocation does not resolve the right half-plane either, so the roots below are estimates and the collocation's {} is not a result)",
+            b.reason.as_deref().unwrap_or("no reason given"),
+            stability_name(cl.stability)
+        ),
+    }
 }
 
 fn stability_name(s: Stability) -> &'static str {
@@ -169,9 +231,20 @@ pub fn report_json(scenario: Value, r: &Report) -> Value {
             "neutral_tolerance": cl.zero_delay.tolerance,
             "rightmost_root": cl.rightmost_root.map(cjson),
             "collocation": cl.collocation.map(|c| json!({
-                "order": c.order, "error": c.error, "complete": c.complete,
+                "order": c.order, "error": fnum(c.error), "complete": c.complete,
                 "converged": c.converged
             })),
+            "verdict": {
+                "stability": if verified(cl) { stability_name(cl.stability) } else { "unverified" },
+                "method": method_name(cl.basis.method),
+                "proved": verified(cl),
+                "reason": cl.basis.reason,
+                "unstable_at_zero_delay": cl.basis.unstable_at_zero,
+                "zero_root": cl.basis.zero_root,
+                "crossings_below": cl.basis.crossings_below.iter().map(crossing_json)
+                    .collect::<Vec<_>>(),
+                "next_crossing": cl.basis.next_crossing.as_ref().map(crossing_json),
+            },
         })),
         "delay_margin": margin.and_then(|m| m.margin).map(fnum),
         "delay_margin_detail": margin.map(|m| json!({
@@ -478,32 +551,46 @@ fn closed_loop_text(out: &mut String, r: &Report, cl: &ClosedLoopReport) {
                 } else {
                     format!("delay {} s", num(r.delay))
                 },
-                if verified(cl) {
-                    stability_name(cl.stability)
+                if r.sampled.is_some() {
+                    stability_name(cl.stability).to_string()
                 } else {
-                    "UNVERIFIED (the collocation did not converge: the roots below are \
-                     approximate, the verdict is not a result)"
+                    verdict_text(r, cl)
                 }
             ),
         );
     }
-    if let Some(z) = cl.rightmost_root {
-        line(out, format!("  rightmost root: {}", complex(z)));
-    }
-    if let Some(c) = cl.collocation {
-        line(
-            out,
-            format!(
-                "  (spectral collocation order {}, relative error {}{})",
-                c.order,
-                num(c.error),
-                if c.complete {
-                    ", right half-plane fully resolved"
-                } else {
-                    ", right half-plane NOT fully resolved"
-                }
-            ),
-        );
+    match cl.collocation {
+        Some(c) => {
+            if let Some(z) = cl.rightmost_root {
+                line(
+                    out,
+                    format!("  rightmost root (collocation estimate): {}", complex(z)),
+                );
+            }
+            line(
+                out,
+                format!(
+                    "  (spectral collocation order {}, relative error {}{})",
+                    c.order,
+                    num(c.error),
+                    match (c.complete, cl.basis.method) {
+                        (true, _) => ", right half-plane fully resolved".to_string(),
+                        (false, Some(_)) => ": it does not resolve the whole right half-plane \
+                            region that can hold roots, so it only estimates the rightmost \
+                            roots; the verdict above does not rest on it"
+                            .to_string(),
+                        (false, None) => ", right half-plane NOT fully resolved: a root \
+                            further out may have been missed"
+                            .to_string(),
+                    }
+                ),
+            );
+        }
+        None => {
+            if let Some(z) = cl.rightmost_root {
+                line(out, format!("  rightmost root: {}", complex(z)));
+            }
+        }
     }
     if !cl.neutral_modes.is_empty() {
         line(
