@@ -199,3 +199,84 @@ fn bad_scenarios_exit_2_naming_file_key_and_line() {
         &["no/such/file.toml"],
     );
 }
+
+#[test]
+fn hardening_class2_delayed_examples_say_which_method_decided() {
+    for name in [
+        "human_general.toml",
+        "human_m.toml",
+        "human_mp.toml",
+        "human_mfp.toml",
+        "robot_peb_delay.toml",
+    ] {
+        let p = example(name);
+        let v = json(&["analyze", &p, "--json", "--w", "1,10"], None);
+        let verdict = &v["closed_loop"]["verdict"];
+        assert_eq!(
+            verdict["method"], "stability_switching",
+            "{name}: {verdict}"
+        );
+        assert_eq!(verdict["proved"], true, "{name}");
+        assert!(verdict["reason"].is_null(), "{name}: {verdict}");
+        assert_eq!(verdict["unstable_at_zero_delay"], 0, "{name}");
+        assert_eq!(
+            verdict["stability"], v["closed_loop"]["stability"],
+            "{name}"
+        );
+        assert_ne!(v["closed_loop"]["stability"], "unverified", "{name}");
+        if let Some(m) = v["delay_margin"].as_f64() {
+            let next = verdict["next_crossing"]["tau"].as_f64().unwrap();
+            assert!((next - m).abs() <= 1e-9 * m, "{name}: {next} vs {m}");
+        }
+        let r = run(&["analyze", &p, "--w", "1,10"]);
+        assert_eq!(r.code, 0, "{name}: {}", r.stderr);
+        assert!(!r.stdout.contains("UNVERIFIED"), "{name}: {}", r.stdout);
+        assert!(
+            r.stdout
+                .contains("(proved by stability switching: 0 unstable roots at τ = 0"),
+            "{name}: {}",
+            r.stdout
+        );
+        // the collocation's incomplete resolution is explained beside the proved verdict
+        assert!(
+            !r.stdout.contains("NOT fully resolved"),
+            "{name}: {}",
+            r.stdout
+        );
+        assert!(
+            r.stdout.contains("the verdict above does not rest on it"),
+            "{name}: {}",
+            r.stdout
+        );
+    }
+}
+
+#[test]
+fn hardening_class2_a_delay_at_a_crossing_is_not_decided_by_switching_and_says_why() {
+    // robot_peb_delay.toml at its delay margin (the first crossing, 0.04848264785 s)
+    let text = std::fs::read_to_string(example("robot_peb_delay.toml")).unwrap();
+    let at = text.replace("delay = 0.02", "delay = 0.04848264785");
+    assert_ne!(at, text);
+    let v = json(&["analyze", "-", "--json", "--w", "1,10"], Some(&at));
+    let verdict = &v["closed_loop"]["verdict"];
+    // the root on the axis is within the axis tolerance there: collocation, which resolves the
+    // right half-plane at this delay, calls it marginal; switching declines
+    assert_eq!(verdict["method"], "collocation", "{verdict}");
+    assert_eq!(v["closed_loop"]["stability"], "marginal");
+    assert_eq!(v["closed_loop"]["stable"], false);
+    let why = verdict["reason"].as_str().unwrap();
+    assert!(
+        why.contains("within numerical tolerance of a crossing"),
+        "{why}"
+    );
+    let r = run_with(&["analyze", "-", "--w", "1,10"], Some(&at));
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout
+            .contains("marginal (proved by spectral collocation")
+            && r.stdout
+                .contains("stability switching did not decide: τ = "),
+        "{}",
+        r.stdout
+    );
+}
