@@ -404,3 +404,52 @@ fn hardening_class9_progress_writes_lines_when_stderr_is_not_a_terminal() {
     let q = run(&["robust", &example("robot_peb_uncertain.toml")]);
     assert!(q.stderr.is_empty(), "{}", q.stderr);
 }
+
+/// SIGTERM stops a long run as cleanly as SIGINT: `teleop experiment` stops between runs and
+/// prints its report marked interrupted (exit 0); a command that cannot stop part-way exits 1
+/// with one line.
+#[test]
+fn hardening_class8_sigterm_stops_a_long_run_cleanly() {
+    use std::process::{Command, Stdio};
+    let stop = |args: &[&str], signal: &str| {
+        let child = Command::new(common::BIN)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let pid = child.id().to_string();
+        assert!(Command::new("kill")
+            .args([signal, &pid])
+            .status()
+            .unwrap()
+            .success());
+        child.wait_with_output().unwrap()
+    };
+    for signal in ["-TERM", "-INT"] {
+        let out = stop(&["experiment", "ht-population", "--runs", "100000"], signal);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{signal}: {stderr}");
+        assert!(stdout.contains("INTERRUPTED"), "{signal}: {stdout}");
+        assert!(
+            stderr.contains("stopping after the running steps"),
+            "{stderr}"
+        );
+    }
+    let out = stop(
+        &[
+            "simulate",
+            &example("robot_peb.toml"),
+            "--duration",
+            "1999",
+        ],
+        "-TERM",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.starts_with("error: interrupted"), "{stderr}");
+}
