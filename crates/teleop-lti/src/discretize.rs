@@ -23,7 +23,7 @@
 
 use crate::domain::TimeDomain;
 use crate::error::{LtiError, Result};
-use crate::expm::{expm, logm};
+use crate::expm::{expm_zoh, logm};
 use crate::linalg;
 use crate::poly::Poly;
 use crate::ss::Ss;
@@ -161,7 +161,10 @@ impl Ss {
     /// Errors: [`LtiError::WrongDomain`] for a sampled system, [`LtiError::InvalidSamplingPeriod`]
     /// for `dt ≤ 0` or non-finite, [`LtiError::InvalidArgument`] for a prewarp frequency outside
     /// `(0, π/dt)`, [`LtiError::Singular`] when Tustin/backward meet a pole at `2/dt` / `1/dt`,
-    /// [`LtiError::NonFinite`] when `e^{AT}` overflows.
+    /// [`LtiError::OutOfRange`] when `AT`, `e^{AT}` or `B_d` overflows (an unstable system over a
+    /// long period, an integrator whose `B_d = T·B` is beyond the `f64` range). ZOH squares
+    /// the exponential by blocks ([`crate::expm::expm_zoh`]), so `B_d` keeps the DC gain of a
+    /// stable system at any period (`T` of 1e300 included).
     ///
     /// ```
     /// use teleop_lti::{Ss, TimeDomain, discretize::Discretization};
@@ -191,25 +194,32 @@ impl Ss {
                 } else {
                     1.0
                 };
-                let mut em = Mat::<f64>::zeros(n + m, n + m);
-                for j in 0..n {
-                    for i in 0..n {
-                        em[(i, j)] = self.a()[(i, j)] * dt;
-                    }
+                let at = Mat::from_fn(n, n, |i, j| self.a()[(i, j)] * dt);
+                let bt = Mat::from_fn(n, m, |i, j| self.b()[(i, j)] * dt / beta);
+                // A dt or B dt beyond the range (then B_d may be too, and e^(A dt) is not
+                // formed): an error that says so, never a silent 0 or inf
+                let out_of_range = || LtiError::OutOfRange {
+                    what: format!(
+                        "the ZOH discretisation at dt = {} s",
+                        crate::error::compact(dt)
+                    ),
+                    reason: "A dt, B dt, e^(A dt) or B_d (the integral of e^(A t) over the \
+                             period, times B) overflows"
+                        .into(),
+                };
+                if !(beta.is_finite() && at.as_ref().is_all_finite() && bt.as_ref().is_all_finite())
+                {
+                    return Err(out_of_range());
                 }
-                for j in 0..m {
-                    for i in 0..n {
-                        em[(i, n + j)] = self.b()[(i, j)] * dt / beta;
-                    }
+                let (ad, f) = expm_zoh(at.as_ref(), bt.as_ref()).map_err(|e| match e {
+                    LtiError::NonFinite { .. } => out_of_range(),
+                    e => e,
+                })?;
+                let bd = Mat::from_fn(n, m, |i, j| f[(i, j)] * beta);
+                if !bd.as_ref().is_all_finite() {
+                    return Err(out_of_range());
                 }
-                let e = expm(em.as_ref())?;
-                let bd = Mat::from_fn(n, m, |i, j| e[(i, n + j)] * beta);
-                (
-                    e.as_ref().submatrix(0, 0, n, n).to_owned(),
-                    bd,
-                    self.c().clone(),
-                    self.d().clone(),
-                )
+                (ad, bd, self.c().clone(), self.d().clone())
             }
             Discretization::Tustin { prewarp } => gbt(self, tustin_period(dt, prewarp)?, 0.5)?,
             Discretization::Backward => gbt(self, dt, 1.0)?,

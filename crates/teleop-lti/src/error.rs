@@ -37,6 +37,15 @@ pub enum LtiError {
         /// Which input.
         what: String,
     },
+    /// A result exists but lies beyond the double-precision range (about 1.8e308), or
+    /// would be rounded to nothing.
+    #[error("{what} is beyond the double-precision range: {reason}")]
+    OutOfRange {
+        /// The quantity.
+        what: String,
+        /// Why, with the magnitudes involved.
+        reason: String,
+    },
     /// Two systems with different time domains were combined.
     #[error("cannot combine a {left} system with a {right} system")]
     DomainMismatch {

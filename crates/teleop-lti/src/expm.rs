@@ -177,13 +177,25 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>> {
     if n == 0 {
         return Ok(Mat::zeros(0, 0));
     }
-    let a = a.to_owned();
+    let (mut r, s) = scaled_pade(a.to_owned())?;
+    for _ in 0..s {
+        r = &r * &r;
+    }
+    if !r.as_ref().is_all_finite() {
+        return Err(overflow());
+    }
+    Ok(r)
+}
+
+/// The Padé step of Higham (2005) Algorithm 2.3: `(r_m(2⁻ˢA), s)`, so that
+/// `e^A = r_m(2⁻ˢA)^{2ˢ}`.
+fn scaled_pade(a: Mat<f64>) -> Result<(Mat<f64>, i32)> {
     let norm = norm1(a.as_ref());
     let low: [(f64, &[f64]); 4] = [(THETA3, &B3), (THETA5, &B5), (THETA7, &B7), (THETA9, &B9)];
     for (theta, b) in low {
         if norm <= theta {
             let (u, v) = pade_uv_low(&a, b);
-            return pade_solve(&u, &v);
+            return Ok((pade_solve(&u, &v)?, 0));
         }
     }
     let s = if norm > THETA13 {
@@ -193,14 +205,48 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>> {
     };
     let scaled = faer::Scale(2f64.powi(-s)) * &a;
     let (u, v) = pade_uv13(&scaled);
-    let mut r = pade_solve(&u, &v)?;
+    Ok((pade_solve(&u, &v)?, s))
+}
+
+/// `(e^{AT}, ∫₀ᵀ e^{Aτ} dτ B)` from `AT` (n × n) and `BT` (n × m): the blocks of
+/// `exp([[AT, BT], [0, 0]]) = [[E, F], [0, I]]` (Franklin, Powell & Workman §4.3.3).
+///
+/// The Padé step is that of [`expm`] on the augmented matrix, but the squarings are done by
+/// blocks, `E ← E², F ← EF + F`, with the identity block kept exact. Squaring the whole
+/// augmented matrix instead multiplies `F` by its computed corner `1 ± u` at every step, i.e.
+/// by `(1 ± u)^{2ˢ}` in all: for `T` of 1e20 (s ≈ 67) that is `e^{−2e4}`, and `B_d` came out 0.
+///
+/// Errors: [`LtiError::NonFinite`] for non-finite arguments or when `E` or `F` overflows (an
+/// unstable `A` over a long period, or a `∫e^{Aτ}dτ B` beyond the `f64` range).
+pub fn expm_zoh(at: MatRef<'_, f64>, bt: MatRef<'_, f64>) -> Result<(Mat<f64>, Mat<f64>)> {
+    let n = check_square_finite(at, "expm_zoh")?;
+    let m = bt.ncols();
+    if bt.nrows() != n {
+        return Err(LtiError::Dimension {
+            what: "rows of B·T (must match A·T)".into(),
+            expected: n,
+            got: bt.nrows(),
+        });
+    }
+    if !bt.is_all_finite() {
+        return Err(LtiError::NonFinite {
+            what: "argument of expm_zoh".into(),
+        });
+    }
+    let mut aug = Mat::<f64>::zeros(n + m, n + m);
+    aug.as_mut().submatrix_mut(0, 0, n, n).copy_from(at);
+    aug.as_mut().submatrix_mut(0, n, n, m).copy_from(bt);
+    let (r, s) = scaled_pade(aug)?;
+    let mut e = r.as_ref().submatrix(0, 0, n, n).to_owned();
+    let mut f = r.as_ref().submatrix(0, n, n, m).to_owned();
     for _ in 0..s {
-        r = &r * &r;
+        f = &e * &f + &f;
+        e = &e * &e;
+        if !(e.as_ref().is_all_finite() && f.as_ref().is_all_finite()) {
+            return Err(overflow());
+        }
     }
-    if !r.as_ref().is_all_finite() {
-        return Err(overflow());
-    }
-    Ok(r)
+    Ok((e, f))
 }
 
 /// Solve `(V − U) R = V + U` (Higham 2005 eq. (2.14)); `V − U = p_m(−A)` is well conditioned

@@ -17,6 +17,7 @@ use crate::domain::TimeDomain;
 use crate::error::{LtiError, Result};
 use crate::gramian::{unstable_pole, GramianKind};
 use crate::linalg;
+use crate::scale::Scaled;
 use crate::ss::Ss;
 
 impl Ss {
@@ -27,12 +28,26 @@ impl Ss {
     /// Errors: [`LtiError::Unstable`] when a pole is unstable or on the stability boundary;
     /// [`LtiError::Infinite`] for a continuous system with a nonzero feedthrough `D` (and stable
     /// poles). A system without states has norm `0` (continuous, `D = 0`) or `‖D‖_F` (sampled).
+    ///
+    /// Computed on the exactly scaled system of [`crate::scale`] and scaled back
+    /// (`‖G‖₂ = α√λ‖Ĝ‖₂`), so that it is right across the whole `f64` range (a feedthrough of
+    /// 1e-200 is still nonzero); a norm beyond that range is [`LtiError::OutOfRange`].
     pub fn h2_norm(&self) -> Result<f64> {
+        let scaled = Scaled::new(self)?;
+        match scaled.sys.h2_norm_unscaled() {
+            Ok(v) => scaled.h2_of(v, "H2 norm"),
+            Err(e) => Err(scaled.error_of(e)),
+        }
+    }
+
+    fn h2_norm_unscaled(&self) -> Result<f64> {
         let d = self.d();
         let dd: f64 = (0..d.ncols())
             .flat_map(|j| (0..d.nrows()).map(move |i| d[(i, j)] * d[(i, j)]))
             .sum();
-        if self.domain().is_continuous() && dd != 0.0 {
+        // (any nonzero entry: a feedthrough of 1e-200 squares to 0)
+        let d_nonzero = (0..d.ncols()).any(|j| (0..d.nrows()).any(|i| d[(i, j)] != 0.0));
+        if self.domain().is_continuous() && d_nonzero {
             // Report instability first: it is the more basic reason for an infinite norm.
             let eig = linalg::eigenvalues(self.a().as_ref())?;
             if let Some(p) = unstable_pole(TimeDomain::Continuous, &eig, self.a().norm_l2()) {

@@ -138,6 +138,7 @@
 use crate::domain::TimeDomain;
 use crate::error::{LtiError, Result};
 use crate::linalg;
+use crate::scale::Scaled;
 use crate::ss::Ss;
 use faer::Mat;
 use num_complex::Complex64 as C64;
@@ -190,8 +191,22 @@ impl Ss {
     }
 
     /// [`Ss::hinf_norm`] with explicit options.
+    ///
+    /// The norm is computed on the exactly scaled system `Ĝ(s) = G(λs)/α` of
+    /// [`crate::scale`] (entries of order one) and scaled back, so that it is right across the
+    /// whole `f64` range: `‖αG‖∞ = α‖G‖∞` and time scaling maps the peak frequency. A norm
+    /// beyond the `f64` range is [`LtiError::OutOfRange`].
     pub fn hinf_norm_with(&self, opts: &HinfOptions) -> Result<HinfNorm> {
         check_options(opts)?;
+        let scaled = Scaled::new(self)?;
+        let r = scaled
+            .sys
+            .hinf_norm_unscaled(opts)
+            .map_err(|e| scaled.error_of(e))?;
+        unscale_norm(&scaled, r, "H-infinity norm")
+    }
+
+    fn hinf_norm_unscaled(&self, opts: &HinfOptions) -> Result<HinfNorm> {
         let prep = prepare(self)?;
         let tol = boundary_tol(self);
         let mut boundary = None;
@@ -229,6 +244,16 @@ impl Ss {
     /// [`Ss::linf_norm`] with explicit options.
     pub fn linf_norm_with(&self, opts: &HinfOptions) -> Result<HinfNorm> {
         check_options(opts)?;
+        let scaled = Scaled::new(self)?;
+        let r = scaled
+            .sys
+            .linf_norm_unscaled(opts, scaled.frequency_of(1.0))
+            .map_err(|e| scaled.error_of(e))?;
+        unscale_norm(&scaled, r, "L-infinity norm")
+    }
+
+    /// `pole_scale`: `λ`, so that a message shows the pole of `G`, `λp̂`.
+    fn linf_norm_unscaled(&self, opts: &HinfOptions, pole_scale: f64) -> Result<HinfNorm> {
         let prep = prepare(self)?;
         let tol = boundary_tol(self);
         for &p in &prep.poles {
@@ -242,13 +267,22 @@ impl Ss {
                     what: "L-infinity norm".into(),
                     reason: format!(
                         "the pole {} lies on the {place}",
-                        crate::error::compact_complex(p.re, p.im)
+                        crate::error::compact_complex(p.re * pole_scale, p.im * pole_scale)
                     ),
                 });
             }
         }
         norm_core(self, prep, opts)
     }
+}
+
+/// The norm of `G` from that of the scaled `Ĝ` (an infinite value, a boundary pole, stays
+/// infinite).
+fn unscale_norm(scaled: &Scaled, r: HinfNorm, what: &str) -> Result<HinfNorm> {
+    Ok(HinfNorm {
+        value: scaled.gain_of(r.value, what)?,
+        peak_frequency: scaled.frequency_of(r.peak_frequency),
+    })
 }
 
 fn check_options(opts: &HinfOptions) -> Result<()> {

@@ -59,6 +59,9 @@ pub mod delay_margin;
 pub use delay_margin::{DelayMargin, DelayMarginOptions};
 pub mod switching;
 pub use switching::{SwitchingOptions, SwitchingVerdict};
+#[cfg(feature = "serde")]
+pub mod fixed;
+pub mod scale;
 pub(crate) mod schur;
 #[cfg(test)]
 mod testgen;
