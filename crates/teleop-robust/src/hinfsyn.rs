@@ -318,8 +318,23 @@ impl Scaled {
         } = self.dims();
         let n = self.a.nrows();
         let g2 = gamma * gamma;
-        let b = hstack(&self.b1, &self.b2);
-        let c = vstack(&self.c1, &self.c2);
+        // Both CAREs are solved after the congruence T = diag(I/γ, I) on the w (z) side:
+        // B → BT, S → ST, R → TRT leaves X unchanged and maps K to T⁻¹K. The weight then
+        // reads diag(D11ᵀD11/γ² − I, ·) instead of diag(D11ᵀD11 − γ²I, ·), whose condition
+        // grows as γ²: without it a large γ (1e10) failed as "R is singular" although every
+        // γ above the optimum is feasible.
+        let inv = 1.0 / gamma;
+        let over_gamma = |m: &Mat<f64>, cols: usize| {
+            Mat::from_fn(m.nrows(), m.ncols(), |i, j| {
+                if j < cols {
+                    m[(i, j)] * inv
+                } else {
+                    m[(i, j)]
+                }
+            })
+        };
+        let b = hstack(&(&self.b1 * faer::Scale(inv)), &self.b2);
+        let c = vstack(&(&self.c1 * faer::Scale(inv)), &self.c2);
         let d1dot = hstack(
             &self.d11,
             &vstack(
@@ -335,15 +350,17 @@ impl Scaled {
             ),
         );
         // X∞
+        let d1dot = over_gamma(&d1dot, m1);
         let mut r = d1dot.transpose() * &d1dot;
         for i in 0..m1 {
-            r[(i, i)] -= g2;
+            r[(i, i)] -= 1.0;
         }
         let r = sym(&r);
         let q = sym(&(self.c1.transpose() * &self.c1));
         let s = self.c1.transpose() * &d1dot;
-        let xs =
+        let mut xs =
             care(&self.a, &b, &q, &r, Some(&s)).map_err(|e| format!("X-Riccati equation: {e}"))?;
+        unscale_gain_rows(&mut xs.k, m1, inv);
         let xmin = min_eig(&xs.x)?;
         if xmin < -psd_tol(&xs.x, &q, &s) {
             return Err(format!(
@@ -351,14 +368,17 @@ impl Scaled {
             ));
         }
         // Y∞ (dual)
+        let ddot1 = over_gamma(&ddot1.transpose().to_owned(), p1)
+            .transpose()
+            .to_owned();
         let mut rt = &ddot1 * ddot1.transpose();
         for i in 0..p1 {
-            rt[(i, i)] -= g2;
+            rt[(i, i)] -= 1.0;
         }
         let rt = sym(&rt);
         let qt = sym(&(&self.b1 * self.b1.transpose()));
         let st = &self.b1 * ddot1.transpose();
-        let ys = care(
+        let mut ys = care(
             &self.a.transpose().to_owned(),
             &c.transpose().to_owned(),
             &qt,
@@ -366,6 +386,7 @@ impl Scaled {
             Some(&st),
         )
         .map_err(|e| format!("Y-Riccati equation: {e}"))?;
+        unscale_gain_rows(&mut ys.k, p1, inv);
         let ymin = min_eig(&ys.x)?;
         if ymin < -psd_tol(&ys.x, &qt, &st) {
             return Err(format!(
@@ -496,6 +517,16 @@ fn check_options(opts: &HinfsynOptions) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// `K = T K'` for `T = diag(I_rows · scale, I)`: the gain of a CARE solved after the
+/// congruence of `try_gamma` (its first `rows` rows carry the factor).
+fn unscale_gain_rows(k: &mut Mat<f64>, rows: usize, scale: f64) {
+    for j in 0..k.ncols() {
+        for i in 0..rows.min(k.nrows()) {
+            k[(i, j)] *= scale;
+        }
+    }
 }
 
 /// H∞ output-feedback synthesis: the γ-iteration and central controller of the

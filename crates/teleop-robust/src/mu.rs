@@ -39,6 +39,7 @@ use crate::lmi::{lmi_pair, Feasibility, Lmi};
 use crate::mu_fast::fast_complex_upper;
 use faer::{Mat, MatRef};
 use num_complex::Complex64 as C64;
+use teleop_lti::scale::ldexp;
 
 /// Options of [`mu`].
 #[derive(Debug, Clone, PartialEq)]
@@ -175,7 +176,8 @@ pub fn mu(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> Result<Mu
 /// The upper bound alone (see the module docs).
 pub fn upper_bound(m: MatRef<'_, C64>, s: &BlockStructure, opts: &MuOptions) -> Result<UpperBound> {
     check_input(m, s)?;
-    upper_bound_unchecked(m, s, opts, 0.0, None, None)
+    let k = entry_exponent(m);
+    upper_bound_unchecked(ldexp_mat(m, -k).as_ref(), s, opts, 0.0, None, None)?.gain_scaled(k)
 }
 
 /// The lower bound alone (see the module docs).
@@ -303,6 +305,103 @@ pub(crate) fn mu_from(
     start: Option<&Scalings>,
 ) -> Result<MuBounds> {
     check_input(m, s)?;
+    let k = entry_exponent(m);
+    if k == 0 {
+        return mu_unit(m, s, opts, start);
+    }
+    let start = start.map(|st| st.gain_scaled(-k));
+    let r = mu_unit(ldexp_mat(m, -k).as_ref(), s, opts, start.as_ref())?;
+    let lower_bound = r.lower_bound.gain_scaled(m, k);
+    let upper_bound = r.upper_bound.gain_scaled(k)?;
+    Ok(MuBounds {
+        upper: upper_bound.value,
+        lower: lower_bound.value.min(upper_bound.value),
+        upper_bound,
+        lower_bound,
+    })
+}
+
+/// The exponent `k` of the exact scale `2^k ≈ max |m_ij|` (0 for a zero matrix, or when the
+/// entries are already of order one).
+///
+/// μ is homogeneous, `μ(αM) = αμ(M)` (Packard & Doyle 1993, the definition: `Δ` for `αM` is
+/// `Δ/α`), so [`mu`] and [`upper_bound`] work on `2^{−k}M`, whose entries are of order one,
+/// and scale back: bounds by `2^k`, `Δ` by `2^{−k}`, `G` by `2^k`, `D` unchanged. The
+/// tolerances inside (the LMI, the eigenvalue check's margin) are then relative, and neither
+/// a matrix of size 1e-200 (whose squares underflow) nor one of size 1e200 loses its bounds.
+fn entry_exponent(m: MatRef<'_, C64>) -> i32 {
+    let amax = (0..m.ncols())
+        .flat_map(|j| (0..m.nrows()).map(move |i| (i, j)))
+        .map(|(i, j)| m[(i, j)].re.abs().max(m[(i, j)].im.abs()))
+        .fold(0.0f64, f64::max);
+    if amax > 0.0 && !(0.25..=4.0).contains(&amax) {
+        amax.log2().round() as i32
+    } else {
+        0
+    }
+}
+
+/// `2^e M`, exactly (barring subnormal entries).
+fn ldexp_mat(m: MatRef<'_, C64>, e: i32) -> Mat<C64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| {
+        let v = m[(i, j)];
+        C64::new(ldexp(v.re, e), ldexp(v.im, e))
+    })
+}
+
+impl Scalings {
+    /// The scalings of `2^e M` from those of `M`: D unchanged, G times `2^e`.
+    fn gain_scaled(&self, e: i32) -> Scalings {
+        Scalings {
+            d: self.d.clone(),
+            g: self.g.iter().map(|g| ldexp_mat(g.as_ref(), e)).collect(),
+        }
+    }
+}
+
+impl UpperBound {
+    /// The bound of `2^e M` from that of `M`; an error when it leaves the `f64` range.
+    fn gain_scaled(self, e: i32) -> Result<UpperBound> {
+        let value = ldexp(self.value, e);
+        if !value.is_finite() {
+            return Err(RobustError::Numerical(format!(
+                "the upper bound of mu is about 2^{}, beyond the double-precision range",
+                self.value.log2().round() as i64 + i64::from(e)
+            )));
+        }
+        Ok(UpperBound {
+            value,
+            scalings: self.scalings.gain_scaled(e),
+            lmi_max_eig: self.lmi_max_eig,
+            osborne: ldexp(self.osborne, e),
+        })
+    }
+}
+
+impl LowerBound {
+    /// The bound of `m = 2^e M` from that of `M` (Δ divided by `2^e`; the residual recomputed
+    /// with `m`).
+    fn gain_scaled(self, m: MatRef<'_, C64>, e: i32) -> LowerBound {
+        let delta = self.delta.map(|d| ldexp_mat(d.as_ref(), -e));
+        let residual = match &delta {
+            Some(d) => residual(m, d),
+            None => self.residual,
+        };
+        LowerBound {
+            value: ldexp(self.value, e),
+            delta,
+            residual,
+        }
+    }
+}
+
+/// [`mu_from`] for a checked matrix of entries of order one.
+fn mu_unit(
+    m: MatRef<'_, C64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+    start: Option<&Scalings>,
+) -> Result<MuBounds> {
     let (lower, sigma_m) = lower_bound_unchecked(m, s, opts);
     let upper = upper_bound_unchecked(m, s, opts, lower.value, start, sigma_m)?;
     Ok(MuBounds {

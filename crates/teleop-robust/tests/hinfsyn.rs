@@ -536,3 +536,59 @@ proptest! {
         }
     }
 }
+
+/// python-control's `hinfsyn` example (`examples/hinfsyn_unstable_lag.json`, `G = 1/(s − 1)`,
+/// `z = u`, `y = w + G u`, optimum γ = 2) with z scaled by `a` and w by `b`: `z = a u`,
+/// `y = b w + G u`, whose optimum is `γ = 2ab` (`T_zw = a b K S` for the same K).
+fn unstable_lag(a: f64, b: f64) -> GenPlant {
+    let sys = Ss::from_rows(
+        &mat(&[&[1.0]]),
+        &mat(&[&[0.0, 1.0]]),
+        &mat(&[&[0.0], &[1.0]]),
+        &mat(&[&[0.0, a], &[b, 0.0]]),
+        C,
+    )
+    .unwrap();
+    plant(sys, 1, 1)
+}
+
+/// Issue 14 class 5: a fixed γ far above the optimum failed as "R is singular" (the Riccati
+/// weight γ²I − D1•ᵀD1• has condition γ²), and the optimum is covariant under scaling of z
+/// and w over a wide range.
+#[test]
+fn hardening_class5_hinfsyn_large_gamma_and_scaled_plants() {
+    let p = unstable_lag(1.0, 1.0);
+    for g in [3.0, 1e5, 1e10, 1e100, 1e150] {
+        let opts = HinfsynOptions {
+            gamma: Some(g),
+            ..HinfsynOptions::default()
+        };
+        let sol = hinfsyn(&p, &opts).unwrap_or_else(|e| panic!("gamma {g}: {e}"));
+        assert_eq!(sol.gamma, g);
+        let n = check_closed_loop(&p, &sol);
+        assert!(n < g, "gamma {g}: {n}");
+    }
+    // γ_opt = 2ab for z scaled by a and w by b
+    for (a, b) in [
+        (1e-4, 1.0),
+        (1.0, 1e-4),
+        (1e4, 1.0),
+        (1.0, 1e4),
+        (1e5, 1e-5),
+        (1e-3, 1e-3),
+    ] {
+        let opts = HinfsynOptions {
+            gamma_max: 1e12,
+            ..HinfsynOptions::default()
+        };
+        let p = unstable_lag(a, b);
+        let sol = hinfsyn(&p, &opts).unwrap_or_else(|e| panic!("a {a} b {b}: {e}"));
+        let want = 2.0 * a * b;
+        let got = sol.diagnostics.gamma_opt;
+        assert!(
+            (got / want - 1.0).abs() < 1e-5,
+            "a {a} b {b}: {got} vs {want}"
+        );
+        check_closed_loop(&p, &sol);
+    }
+}

@@ -596,3 +596,89 @@ fn mixed_structure_lower_bound_finds_a_real_delta() {
     assert!(r.lower > 0.0, "no destabilising Delta: {r:?}");
     check_invariants(&m, &s, &r);
 }
+
+/// `examples/mu_matrix.json`.
+fn example_matrix() -> Mat<C64> {
+    cmat(
+        &[
+            vec![-0.803, 0.243, -1.656],
+            vec![0.656, 1.143, -0.453],
+            vec![0.43, 0.251, -0.394],
+        ],
+        &[
+            vec![-0.862, -2.033, 1.41],
+            vec![-0.048, 2.522, 0.826],
+            vec![0.278, -0.657, 1.392],
+        ],
+    )
+}
+
+fn times(m: &Mat<C64>, a: f64) -> Mat<C64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * a)
+}
+
+/// Issue 14 class 5: μ of 1e-200·M came out 0 (both bounds) and μ of 1e200·M failed; μ is
+/// homogeneous, μ(αM) = αμ(M), with Δ(αM) = Δ(M)/α.
+#[test]
+fn hardening_class5_mu_of_tiny_and_huge_matrices() {
+    let m = example_matrix();
+    for spec in ["r1,c1,c1", "c1,c1,c1", "c3x3"] {
+        let s = BlockStructure::parse(spec).unwrap();
+        let base = mu(m.as_ref(), &s, &MuOptions::default()).unwrap();
+        for e in [-300, -200, -100, 100, 200, 300] {
+            let a = 10f64.powi(e);
+            let r = mu(times(&m, a).as_ref(), &s, &MuOptions::default()).unwrap();
+            let (u, l) = (r.upper / a, r.lower / a);
+            assert!(
+                (u / base.upper - 1.0).abs() < 1e-5,
+                "{spec} 1e{e}: upper {u} vs {}",
+                base.upper
+            );
+            assert!(
+                (l / base.lower - 1.0).abs() < 1e-5,
+                "{spec} 1e{e}: lower {l} vs {}",
+                base.lower
+            );
+            assert!(r.lower <= r.upper);
+            // the Δ belongs to αM: σ_min(I − αMΔ) ≈ 0 and σ̄(Δ) = 1/lower
+            let delta = r.lower_bound.delta.as_ref().unwrap();
+            assert!(
+                r.lower_bound.residual < 1e-9,
+                "{spec} 1e{e}: {}",
+                r.lower_bound.residual
+            );
+            let sd = delta.singular_values().unwrap()[0];
+            assert!((sd * r.lower - 1.0).abs() < 1e-6, "{spec} 1e{e}: {sd}");
+            // the upper bound alone as well
+            let ub = upper_bound(times(&m, a).as_ref(), &s, &MuOptions::default()).unwrap();
+            assert!(
+                (ub.value / a / base.upper - 1.0).abs() < 1e-5,
+                "{spec} 1e{e}"
+            );
+        }
+    }
+    // a matrix whose μ exceeds the f64 range is an error, not inf
+    // (all ones times 1e308: σ̄ = 3e308, entries finite)
+    let huge = Mat::from_fn(3, 3, |_, _| C64::new(1e308, 0.0));
+    let s = BlockStructure::parse("c3x3").unwrap();
+    assert!(matches!(
+        mu(huge.as_ref(), &s, &MuOptions::default()),
+        Err(RobustError::Numerical(_))
+    ));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn hardening_class5_mu_is_homogeneous(seed in any::<u64>(), e in -300i32..=300) {
+        let m = rand_mat(3, 3, seed);
+        let s = BlockStructure::parse("c1,c1,c1").unwrap();
+        let base = mu(m.as_ref(), &s, &MuOptions::default()).unwrap();
+        let a = 10f64.powi(e);
+        let r = mu(times(&m, a).as_ref(), &s, &MuOptions::default()).unwrap();
+        prop_assert!((r.upper / a / base.upper - 1.0).abs() < 1e-5);
+        prop_assert!(r.lower / a <= base.upper * (1.0 + 1e-5));
+        prop_assert!(r.lower / a >= base.lower * (1.0 - 1e-5));
+    }
+}

@@ -1,0 +1,119 @@
+//! Issue 14 classes 5 and 7 on the built binary: extreme scales give the right answer or an
+//! honest error, never a wrong number with exit 0; fixed-length lists are checked.
+
+mod common;
+use common::{example, fails, json};
+
+fn tmp_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("teleop-scaling-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+const MSD_A: &str = r#""a": [[0, 1], [-4, -0.4]], "b": [[0], [1]], "c": [[1, 0]]"#;
+
+#[test]
+fn hardening_class5_norm_with_a_huge_feedthrough_is_stable() {
+    // `lti poles` calls it stable; `lti norm` called it unstable (γ² overflowed)
+    let sys = tmp_file("d160.json", &format!("{{{MSD_A}, \"d\": [[1e160]]}}"));
+    let v = json(&["lti", "norm", &sys, "--hinf", "--json"], None);
+    assert_eq!(v["stable"], true, "{v}");
+    let h = v["hinf"].as_f64().unwrap();
+    assert!((h / 1e160 - 1.0).abs() < 1e-12, "{v}");
+    // a norm beyond the double range: exit 1 with the reason
+    let big = tmp_file(
+        "big.json",
+        r#"{"a": [[-1]], "b": [[1e200]], "c": [[1e200]], "d": [[0]]}"#,
+    );
+    fails(
+        &["lti", "norm", &big, "--hinf"],
+        None,
+        1,
+        &["double-precision range"],
+    );
+}
+
+#[test]
+fn hardening_class5_c2d_with_a_huge_period_keeps_the_dc_gain() {
+    let msd = example("mass_spring_damper.json");
+    for dt in ["1e20", "1e300"] {
+        let v = json(&["lti", "c2d", &msd, "--dt", dt, "--json"], None);
+        let b = v["b"][0][0].as_f64().unwrap();
+        assert!((b - 0.25).abs() < 1e-12, "dt {dt}: {v}");
+    }
+    let unstable = example("unstable.json");
+    fails(
+        &["lti", "c2d", &unstable, "--dt", "1e6"],
+        None,
+        1,
+        &["double-precision range"],
+    );
+}
+
+#[test]
+fn hardening_class5_mu_of_a_tiny_matrix() {
+    // the matrix of examples/mu_matrix.json times 1e-200: both bounds came out 0
+    let re = [
+        [-0.803, 0.243, -1.656],
+        [0.656, 1.143, -0.453],
+        [0.43, 0.251, -0.394],
+    ];
+    let im = [
+        [-0.862, -2.033, 1.41],
+        [-0.048, 2.522, 0.826],
+        [0.278, -0.657, 1.392],
+    ];
+    let file = |k: f64| {
+        let pairs: Vec<Vec<[f64; 2]>> = (0..3)
+            .map(|i| (0..3).map(|j| [re[i][j] * k, im[i][j] * k]).collect())
+            .collect();
+        tmp_file(
+            &format!("mu{k:e}.json"),
+            &serde_json::json!({ "m": pairs }).to_string(),
+        )
+    };
+    let base = json(&["mu", &file(1.0), "--blocks", "r1,c1,c1", "--json"], None);
+    for k in [1e-200, 1e200] {
+        let v = json(&["mu", &file(k), "--blocks", "r1,c1,c1", "--json"], None);
+        for key in ["upper", "lower"] {
+            let got = v[key].as_f64().unwrap() / k;
+            let want = base[key].as_f64().unwrap();
+            assert!((got / want - 1.0).abs() < 1e-5, "{k:e} {key}: {v}");
+        }
+    }
+}
+
+#[test]
+fn hardening_class5_hinfsyn_at_a_large_fixed_gamma() {
+    let plant = example("hinfsyn_unstable_lag.json");
+    for g in ["1e10", "1e100"] {
+        let v = json(
+            &[
+                "lti", "hinfsyn", &plant, "--nmeas", "1", "--ncon", "1", "--gamma", g, "--json",
+            ],
+            None,
+        );
+        assert_eq!(v["diagnostics"]["closed_loop_stable"], true, "{v}");
+        let n = v["diagnostics"]["closed_loop_hinf"].as_f64().unwrap();
+        assert!(n < g.parse::<f64>().unwrap(), "{v}");
+    }
+}
+
+#[test]
+fn hardening_class7_fpaa_gain_range_has_two_elements() {
+    let text = std::fs::read_to_string(example("fpaa_seed002.toml")).unwrap();
+    let bad = text.replace(
+        "gain_range = [0.01, 100.0]",
+        "gain_range = [0.01, 100.0, 5.0]",
+    );
+    assert_ne!(bad, text);
+    let f = tmp_file("fpaa3.toml", &bad);
+    fails(
+        &["fpaa", &f],
+        None,
+        2,
+        &["fpaa3.toml", "gain_range", "invalid length 3", "[lo, hi]"],
+    );
+}
