@@ -79,7 +79,10 @@ pub struct Controller {
     pub clock_hz: f64,
     /// The allowed range `[min, max]` of a CAM gain (AnadigmDesigner shows it per CAM); unchecked
     /// when absent. A gain of 0 (an unused input) is always allowed.
-    #[cfg_attr(feature = "serde", serde(default))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, deserialize_with = "teleop_lti::fixed::option_array")
+    )]
     pub gain_range: Option<[f64; 2]>,
     /// The GainHalf gain `G`, if fixed; else chosen (module docs).
     #[cfg_attr(feature = "serde", serde(default))]
@@ -110,7 +113,10 @@ pub struct Signals {
     #[cfg_attr(feature = "serde", serde(default))]
     pub error_frequency: f64,
     /// Potentiometer voltage range `[min, max]`, V (checked against `V_F` when given).
-    #[cfg_attr(feature = "serde", serde(default))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, deserialize_with = "teleop_lti::fixed::option_array")
+    )]
     pub sensor_range: Option<[f64; 2]>,
 }
 

@@ -119,3 +119,36 @@ fn current_gain_gives_the_same_capability() {
     d.motor.gear = Gear::Ratio(70.0);
     assert_eq!(design(&d).unwrap().gear_ratio, 70.0);
 }
+
+/// Issue 14 class 7: a range is exactly `[lo, hi]`; TOML used to drop a third element.
+#[test]
+fn hardening_class7_fpaa_ranges_have_exactly_two_elements() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/fpaa_seed002.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    for (from, to) in [
+        (
+            "gain_range = [0.01, 100.0]",
+            "gain_range = [0.01, 100.0, 5.0]",
+        ),
+        ("gain_range = [0.01, 100.0]", "gain_range = [0.01]"),
+        (
+            "sensor_range = [-1.5, 1.5]",
+            "sensor_range = [-1.5, 1.5, 0.0]",
+        ),
+        ("sensor_range = [-1.5, 1.5]", "sensor_range = []"),
+    ] {
+        assert!(text.contains(from));
+        let bad = text.replace(from, to);
+        let e = toml::from_str::<FpaaDesign>(&bad).unwrap_err();
+        assert!(
+            e.message().contains("invalid length") && e.message().contains("[lo, hi]"),
+            "{to}: {}",
+            e.message()
+        );
+    }
+    // the example itself still reads
+    assert_eq!(example().controller.gain_range, Some([0.01, 100.0]));
+}

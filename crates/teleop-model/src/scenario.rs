@@ -1029,6 +1029,18 @@ impl Scenario {
                         format!("entry {i} = {x} must be a finite frequency > 0"),
                     ));
                 }
+                if i > 0 && x <= w[i - 1] {
+                    return Err(err(
+                        "w",
+                        format!(
+                            "entry {i} = {} does not exceed entry {} = {}: the frequencies must \
+                             be strictly increasing",
+                            teleop_lti::error::compact(x),
+                            i - 1,
+                            teleop_lti::error::compact(w[i - 1])
+                        ),
+                    ));
+                }
             }
         }
         let lo = a.w_min.unwrap_or(1e-2);

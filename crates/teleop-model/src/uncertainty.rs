@@ -53,6 +53,7 @@ pub struct ParamSpec {
     /// ± percent of the nominal value (> 0).
     pub percent: Option<f64>,
     /// `[lo, hi]`, containing the nominal value strictly inside.
+    #[serde(default, deserialize_with = "teleop_lti::fixed::option_array")]
     pub range: Option<[f64; 2]>,
 }
 
@@ -158,7 +159,11 @@ pub struct WeightTable {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub high: Option<f64>,
     /// The shelf's corner frequencies [f1, f2], Hz.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "teleop_lti::fixed::option_array"
+    )]
     pub corner_hz: Option<[f64; 2]>,
 }
 
@@ -653,6 +658,38 @@ mod tests {
 
     fn bad(replace: (&str, &str)) -> ScenarioError {
         Scenario::parse(&base().replace(replace.0, replace.1)).unwrap_err()
+    }
+
+    /// Issue 14 class 7: `range` and `corner_hz` are exactly `[lo, hi]` (TOML used to drop
+    /// the rest of a longer list), and the analysis frequencies increase.
+    #[test]
+    fn hardening_class7_ranges_and_grids_are_checked() {
+        let e = bad((
+            "k_e = { range = [5.0, 20.0] }",
+            "k_e = { range = [5.0, 20.0, 30.0] }",
+        ));
+        assert_eq!(e.key, "uncertainty.k_e", "{e}");
+        assert!(
+            e.message.contains("invalid length 3") && e.message.contains("[lo, hi]"),
+            "{e}"
+        );
+        let e = bad(("k_e = { range = [5.0, 20.0] }", "k_e = { range = [5.0] }"));
+        assert!(e.message.contains("invalid length 1"), "{e}");
+        let dynamic = format!(
+            "{}\n[uncertainty.dynamic.nov]\non = \"novice\"\nweight = {{ low = 0.1, high = 0.4, \
+             corner_hz = [1.0, 4.0, 9.0] }}\n",
+            base()
+        );
+        let e = Scenario::parse(&dynamic).unwrap_err();
+        assert!(e.message.contains("invalid length 3"), "{e}");
+        assert!(Scenario::parse(&dynamic.replace(", 9.0]", "]")).is_ok());
+        let grid = |w: &str| format!("{}\n[analysis]\nw = {w}\n", base());
+        assert!(Scenario::parse(&grid("[1.0, 2.0, 5.0]")).is_ok());
+        for w in ["[1.0, 5.0, 2.0]", "[1.0, 1.0]"] {
+            let e = Scenario::parse(&grid(w)).unwrap_err();
+            assert_eq!(e.key, "analysis.w", "{e}");
+            assert!(e.message.contains("strictly increasing"), "{w}: {e}");
+        }
     }
 
     #[test]

@@ -14,6 +14,7 @@
 
 pub mod case_study;
 pub mod error;
+pub mod float_json;
 pub mod model;
 pub mod refine;
 pub mod scenario;

@@ -355,6 +355,21 @@ impl QcScenario {
                             format!("gear ratios must be positive and finite, got {bad}"),
                         ));
                     }
+                    // a repeated ratio is the same cell (and the same cell file) twice
+                    if let Some(dup) = list
+                        .iter()
+                        .enumerate()
+                        .find(|&(i, x)| list[..i].contains(x))
+                    {
+                        return Err(cx.err(
+                            "grid",
+                            k,
+                            format!(
+                                "gear ratio {} is listed twice: each ratio must appear once",
+                                teleop_lti::error::compact(*dup.1)
+                            ),
+                        ));
+                    }
                 }
                 let configs = match &g.configs {
                     None => Config::ALL.to_vec(),

@@ -242,9 +242,11 @@ pub struct Feasibility {
     /// Table II's type.
     #[serde(rename = "type")]
     pub kind: FeasibilityType,
-    /// ‖T′‖_μ at the TDPO with its controller.
+    /// ‖T′‖_μ at the TDPO with its controller (∞ when the synthesis failed).
+    #[serde(with = "crate::float_json::any")]
     pub mu_tdpo: f64,
     /// ‖T′‖_μ at the relaxed TDPO (`None` when type 1).
+    #[serde(with = "crate::float_json::option")]
     pub mu_relaxed: Option<f64>,
 }
 
@@ -258,6 +260,7 @@ pub struct MeasureResult {
     /// The smallest infeasible value found (`None` when the search stopped at the cap).
     pub beta_infeasible: Option<f64>,
     /// `Q = 1/β*` (the error bound: N for force, position units for position).
+    #[serde(with = "crate::float_json::any")]
     pub q: f64,
     /// Certified bound on μ of the best controller's closed loop at β* (1: β* = β/μ̄ of a
     /// feasible trial, see [`QcOptions`] and the module docs).

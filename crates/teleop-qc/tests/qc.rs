@@ -265,3 +265,18 @@ fn the_geared_reading_is_a_scenario_away() {
     .unwrap_err();
     assert!(e.key.contains("reflected_inertia"), "{e}");
 }
+
+/// Issue 14 class 7: a gear ratio listed twice would be the same cell, written to the same cell
+/// file twice by the parallel sweep.
+#[test]
+fn hardening_class7_gear_ratios_are_distinct() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/qc_phantom.toml"
+    ))
+    .unwrap();
+    assert!(QcScenario::parse(&src.replace("ns = [4.0]", "ns = [4.0, 8.0]")).is_ok());
+    let e = QcScenario::parse(&src.replace("ns = [4.0]", "ns = [4.0, 8.0, 4.0]")).unwrap_err();
+    assert_eq!(e.key, "grid.ns", "{e}");
+    assert!(e.message.contains("listed twice"), "{e}");
+}
