@@ -42,9 +42,55 @@ pub fn key(key: &str) -> String {
     format!("{head}…{tail}")
 }
 
+/// The reason of a syntax error on one line: the parser's `message` (lines joined by "; "), or,
+/// when the parser gives none, what is at byte `offset` of `text` — a control character, the
+/// end of the file, or the character that cannot start anything there — so that no error ends
+/// with a colon and nothing after it.
+pub fn syntax_reason(message: &str, text: &str, offset: Option<usize>) -> String {
+    let msg: Vec<&str> = message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    if !msg.is_empty() {
+        return msg.join("; ");
+    }
+    let at = offset.map(|o| o.min(text.len()));
+    let next = at
+        .and_then(|o| text.get(o..))
+        .and_then(|r| r.chars().next());
+    match next {
+        _ if at == Some(text.len()) => {
+            "the file ends early (a value, a closing quote or bracket is missing)".into()
+        }
+        Some(c) if c.is_control() && !matches!(c, '\n' | '\t' | '\r') => format!(
+            "control character U+{:04X} is not allowed (not even in a comment or a string)",
+            c as u32
+        ),
+        Some('\n') => "the line ends where a value is expected".into(),
+        Some('\r') => "a carriage return (U+000D) must be followed by a line feed".into(),
+        Some(c) => format!("{} cannot stand here (invalid syntax)", key(&c.to_string())),
+        None => "invalid syntax".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hardening_class8_syntax_errors_have_a_reason() {
+        assert_eq!(
+            syntax_reason("expected `=`\n", "a b", Some(2)),
+            "expected `=`"
+        );
+        let text = "delay =";
+        assert!(syntax_reason("", text, Some(7)).contains("ends early"));
+        assert!(syntax_reason("", "# a \u{1b} b", Some(4)).contains("U+001B"));
+        assert!(syntax_reason("", "x = \n", Some(4)).contains("line ends"));
+        assert!(syntax_reason("", "x = ?", Some(4)).contains("? cannot stand here"));
+        assert_eq!(syntax_reason("", "x", None), "invalid syntax");
+    }
 
     #[test]
     fn saturated_counts_are_not_twenty_digits() {

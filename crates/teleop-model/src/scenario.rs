@@ -296,9 +296,7 @@ impl Default for TrajectorySpec {
 /// The trajectory kinds of [`TrajectorySpec::kind`].
 pub const TRAJECTORY_KINDS: [&str; 4] = ["steps", "sinusoid", "multisine", "csv"];
 
-/// The most steps a simulation may take (`duration/dt`): a run keeps every sample of about
-/// ten signals, 2·10⁶ steps ≈ 180 MB.
-pub const MAX_SIMULATION_STEPS: f64 = 2e6;
+pub use teleop_lti::limits::MAX_SIMULATION_STEPS;
 
 /// Time-domain simulation options (`[simulation]`, used by `teleop simulate`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -480,7 +478,11 @@ impl Scenario {
             ScenarioError {
                 line,
                 key: line.map(|l| key_at(src, l)).unwrap_or_default(),
-                message: e.message().trim().to_string(),
+                message: teleop_lti::message::syntax_reason(
+                    e.message(),
+                    src,
+                    e.span().map(|sp| sp.start),
+                ),
             }
         })
     }
@@ -967,6 +969,8 @@ fn check_tf(tf: &TfSpec, max_excess: usize) -> Result<(), String> {
     if tf.num.is_empty() || tf.den.is_empty() {
         return Err("num and den must not be empty".to_string());
     }
+    teleop_lti::limits::check_coefficients(tf.num.len().max(tf.den.len()))
+        .map_err(|e| format!("num or den has {e}"))?;
     if tf.num.iter().chain(&tf.den).any(|x| !x.is_finite()) {
         return Err("coefficients must be finite".to_string());
     }
@@ -1011,8 +1015,7 @@ pub struct HumanArchitectureSpec {
     pub model_mediated: bool,
 }
 
-/// The largest analysis grid a scenario may ask for (as `--w` allows).
-pub const MAX_GRID_POINTS: usize = 1_000_000;
+pub use teleop_lti::limits::MAX_GRID_POINTS;
 
 /// The human-kind architecture names.
 pub const HUMAN_ARCHITECTURES: [&str; 8] = ["PP", "PF", "PFP", "PFPF", "M", "MP", "MFP", "general"];

@@ -277,7 +277,11 @@ impl QcScenario {
             ScenarioError {
                 line,
                 key: line.map(|l| key_at(src, l)).unwrap_or_default(),
-                message: e.message().trim().to_string(),
+                message: teleop_lti::message::syntax_reason(
+                    e.message(),
+                    src,
+                    e.span().map(|sp| sp.start),
+                ),
             }
         })?;
         let cx = Ctx { src };

@@ -26,7 +26,7 @@ pub struct FpaaArgs {
 
 /// A TOML error with its line and column.
 fn toml_message(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().trim().replace('\n', "; ");
+    let msg = teleop_lti::message::syntax_reason(e.message(), text, e.span().map(|s| s.start));
     match e.span() {
         Some(span) => {
             let before = &text[..span.start.min(text.len())];
