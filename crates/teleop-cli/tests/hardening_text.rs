@@ -440,12 +440,7 @@ fn hardening_class8_sigterm_stops_a_long_run_cleanly() {
         );
     }
     let out = stop(
-        &[
-            "simulate",
-            &example("robot_peb.toml"),
-            "--duration",
-            "1999",
-        ],
+        &["simulate", &example("robot_peb.toml"), "--duration", "1999"],
         "-TERM",
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
