@@ -138,3 +138,25 @@ fn hardening_class2_above_the_margin_the_verdict_is_unstable_and_pade_agrees() {
     let rhp = ev.iter().filter(|e| e.re > 0.0).count();
     assert_eq!(rhp, 2, "{ev:?}");
 }
+
+#[test]
+fn hardening_class2_robot_peb_restabilises_between_its_second_and_third_crossings() {
+    // beyond the delay margin (0.0485 s) the pair crosses back at 0.0774 s: stable again at
+    // 0.1 s (the next crossing is at 0.146 s), by switching and by the Padé loop
+    let mut s = scenario("robot_peb_delay.toml");
+    s.channel.delay = 0.1;
+    let r = analyze(&s, &AnalysisOptions::default()).unwrap();
+    let cl = r.closed_loop.as_ref().unwrap();
+    assert_eq!(cl.basis.method, Some(VerdictMethod::StabilitySwitching));
+    assert_eq!(cl.stability, Stability::Stable);
+    let dirs: Vec<f64> = cl
+        .basis
+        .crossings_below
+        .iter()
+        .map(|c| c.2.signum())
+        .collect();
+    assert_eq!(dirs, vec![1.0, -1.0]);
+    let closed = scenario_closed_loop(&s).unwrap().unwrap();
+    let ev = pade_loop_eigenvalues(&closed, 10);
+    assert!(ev.iter().all(|e| e.re < 0.0), "{ev:?}");
+}
