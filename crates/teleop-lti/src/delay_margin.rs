@@ -362,7 +362,10 @@ pub(crate) fn checked_multipliers(k_all: usize, multipliers: Option<&[f64]>) -> 
     if let Some(bad) = c.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
         return Err(LtiError::InvalidArgument {
             name: "multipliers".into(),
-            reason: format!("delay multipliers must be finite and >= 0, got {bad}"),
+            reason: format!(
+                "delay multipliers must be finite and >= 0, got {}",
+                crate::error::compact(*bad)
+            ),
         });
     }
     Ok(c)

@@ -182,7 +182,10 @@ impl Ss {
         if !sign.is_finite() {
             return Err(LtiError::InvalidArgument {
                 name: "sign".into(),
-                reason: format!("feedback sign must be finite (usually -1 or +1), got {sign}"),
+                reason: format!(
+                    "feedback sign must be finite (usually -1 or +1), got {}",
+                    crate::error::compact(sign)
+                ),
             });
         }
         self.domain().join(k.domain())?;

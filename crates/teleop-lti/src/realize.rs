@@ -220,7 +220,10 @@ fn check_tol(tol: f64, default: f64) -> Result<f64> {
     if !tol.is_finite() || tol < 0.0 {
         return Err(LtiError::InvalidArgument {
             name: "tol".into(),
-            reason: format!("tolerance must be finite and non-negative, got {tol}"),
+            reason: format!(
+                "tolerance must be finite and non-negative, got {}",
+                crate::error::compact(tol)
+            ),
         });
     }
     Ok(if tol == 0.0 { default } else { tol })

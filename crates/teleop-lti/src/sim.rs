@@ -54,7 +54,10 @@ fn check_step(dt: f64) -> Result<()> {
     } else {
         Err(LtiError::InvalidArgument {
             name: "dt".into(),
-            reason: format!("the time step must be positive and finite, got {dt}"),
+            reason: format!(
+                "the time step must be positive and finite, got {}",
+                crate::error::compact(dt)
+            ),
         })
     }
 }
@@ -107,7 +110,11 @@ pub fn lsim(sys: &Ss, u: &Mat<f64>, dt: f64, x0: &[f64]) -> Result<SimResult> {
             if (period - dt).abs() > 1e-9 * period {
                 return Err(LtiError::InvalidArgument {
                     name: "dt".into(),
-                    reason: format!("the system is sampled with period {period} s, got dt = {dt}"),
+                    reason: format!(
+                        "the system is sampled with period {} s, got dt = {}",
+                        crate::error::compact(period),
+                        crate::error::compact(dt)
+                    ),
                 });
             }
             sys.clone()

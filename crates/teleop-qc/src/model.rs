@@ -260,7 +260,13 @@ impl QcPlant {
         let vals = [b.b1, b.b2, b.bzh, b.bze];
         for (v, name) in vals.iter().zip(["beta1", "beta2", "beta_zh", "beta_ze"]) {
             if !(v.is_finite() && *v >= 0.0) {
-                return Err(invalid(name, format!("must be finite and >= 0, got {v}")));
+                return Err(invalid(
+                    name,
+                    format!(
+                        "must be finite and >= 0, got {}",
+                        teleop_lti::error::compact(*v)
+                    ),
+                ));
             }
         }
         let sys = self.plant.system();
@@ -538,7 +544,13 @@ impl QcSystem {
     pub fn plant(&self, config: Config, gears: Gears) -> Result<QcPlant> {
         for (v, f) in [(gears.nm, "gears.nm"), (gears.ns, "gears.ns")] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(f, format!("must be positive and finite, got {v}")));
+                return Err(invalid(
+                    f,
+                    format!(
+                        "must be positive and finite, got {}",
+                        teleop_lti::error::compact(v)
+                    ),
+                ));
             }
         }
         let (m, s) = (&self.master, &self.slave);

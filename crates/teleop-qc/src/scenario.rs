@@ -302,7 +302,14 @@ impl QcScenario {
             (t.beta_ze, "beta_ze"),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(cx.err("tdpo", k, format!("must be positive and finite, got {v}")));
+                return Err(cx.err(
+                    "tdpo",
+                    k,
+                    format!(
+                        "must be positive and finite, got {}",
+                        teleop_lti::error::compact(v)
+                    ),
+                ));
             }
         }
         let tdpo = Tdpo {
@@ -352,7 +359,10 @@ impl QcScenario {
                         return Err(cx.err(
                             "grid",
                             k,
-                            format!("gear ratios must be positive and finite, got {bad}"),
+                            format!(
+                                "gear ratios must be positive and finite, got {}",
+                                teleop_lti::error::compact(*bad)
+                            ),
                         ));
                     }
                     // a repeated ratio is the same cell (and the same cell file) twice

@@ -66,7 +66,13 @@ impl Tdpo {
             (self.bze, "tdpo.beta_ze"),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(n, format!("must be positive and finite, got {v}")));
+                return Err(invalid(
+                    n,
+                    format!(
+                        "must be positive and finite, got {}",
+                        teleop_lti::error::compact(v)
+                    ),
+                ));
             }
         }
         Ok(())
@@ -199,22 +205,34 @@ impl QcOptions {
         if !(self.rel_tol > 0.0 && self.rel_tol < 1.0) {
             return Err(invalid(
                 "rel_tol",
-                format!("must lie in (0, 1), got {}", self.rel_tol),
+                format!(
+                    "must lie in (0, 1), got {}",
+                    teleop_lti::error::compact(self.rel_tol)
+                ),
             ));
         }
         if !(self.grow > 1.0 && self.grow.is_finite()) {
-            return Err(invalid("grow", format!("must be > 1, got {}", self.grow)));
+            return Err(invalid(
+                "grow",
+                format!("must be > 1, got {}", teleop_lti::error::compact(self.grow)),
+            ));
         }
         if self.max_factor.is_nan() || self.max_factor <= 1.0 {
             return Err(invalid(
                 "max_factor",
-                format!("must be > 1, got {}", self.max_factor),
+                format!(
+                    "must be > 1, got {}",
+                    teleop_lti::error::compact(self.max_factor)
+                ),
             ));
         }
         if !(self.relax > 0.0 && self.relax < 1.0) {
             return Err(invalid(
                 "relax",
-                format!("must lie in (0, 1), got {}", self.relax),
+                format!(
+                    "must lie in (0, 1), got {}",
+                    teleop_lti::error::compact(self.relax)
+                ),
             ));
         }
         let mut seen = std::collections::HashSet::new();

@@ -226,7 +226,10 @@ impl SampledController {
             return Err(SimError::Parameter {
                 key: "controller period".into(),
                 value: sys.dt(),
-                problem: format!("must be at least the base step {base_dt} s"),
+                problem: format!(
+                    "must be at least the base step {} s",
+                    teleop_lti::error::compact(base_dt)
+                ),
             });
         }
         let held = vec![0.0; sys.noutputs()];
