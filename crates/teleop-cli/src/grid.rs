@@ -7,8 +7,8 @@
 
 use crate::error::InputError;
 
-/// Largest number of points a grid may have.
-pub const MAX_POINTS: usize = 1_000_000;
+/// Largest number of points a grid may have ([`teleop_lti::limits::MAX_GRID_POINTS`]).
+pub const MAX_POINTS: usize = teleop_lti::limits::MAX_GRID_POINTS;
 
 /// Parse a `--w` value; `option` names the option in error messages.
 pub fn parse_grid(text: &str, option: &str) -> Result<Vec<f64>, InputError> {

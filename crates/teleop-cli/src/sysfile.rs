@@ -21,7 +21,6 @@
 use crate::error::InputError;
 use crate::render::count;
 use serde::{Deserialize, Serialize};
-use std::io::Read;
 use teleop_lti::ss::{mat_from_rows, mat_to_rows};
 use teleop_lti::{Ss, Tf, TimeDomain};
 
@@ -127,16 +126,17 @@ pub fn load(path: &str) -> Result<System, InputError> {
     parse(&text, Format::detect(path, &text), &source)
 }
 
-/// Read a file's text (`-` for standard input); returns the display name and the text.
+/// Read a file's text (`-` for standard input), at most
+/// [`teleop_lti::limits::MAX_INPUT_BYTES`]; returns the display name and the text.
 pub fn read_source(path: &str) -> Result<(String, String), InputError> {
+    use teleop_lti::limits::read_text;
     if path == "-" {
-        let mut text = String::new();
-        std::io::stdin()
-            .read_to_string(&mut text)
+        let text = read_text(std::io::stdin().lock())
             .map_err(|e| InputError::new(STDIN_NAME, format!("cannot read: {e}")))?;
         Ok((STDIN_NAME.to_string(), text))
     } else {
-        let text = std::fs::read_to_string(path)
+        let text = std::fs::File::open(path)
+            .and_then(read_text)
             .map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
         Ok((path.to_string(), text))
     }
@@ -221,6 +221,8 @@ impl SystemFile {
                 if num.is_empty() || den.is_empty() {
                     return Err(bad("num and den must have at least one coefficient".into()));
                 }
+                teleop_lti::limits::check_coefficients(num.len().max(den.len()))
+                    .map_err(|e| bad(format!("num or den has {e}")))?;
                 if num.iter().chain(&den).any(|x| !x.is_finite()) {
                     return Err(bad(
                         "num or den contains a non-finite value (NaN or infinity)".into(),
@@ -250,6 +252,17 @@ impl SystemFile {
                 let b = self.b.unwrap_or_default();
                 let c = self.c.unwrap_or_default();
                 let d = self.d.unwrap_or_default();
+                let max = teleop_lti::limits::MAX_ORDER;
+                let width = |m: &[Vec<f64>]| m.iter().map(Vec::len).max().unwrap_or(0);
+                for (what, n) in [
+                    ("states (rows of a)", a.len()),
+                    ("inputs (columns of b or d)", width(&b).max(width(&d))),
+                    ("outputs (rows of c or d)", c.len().max(d.len())),
+                ] {
+                    if n > max {
+                        return Err(bad(format!("{n} {what}; at most {max} are allowed")));
+                    }
+                }
                 // a static gain: no states, so b has no rows and c's rows are empty
                 let no_states = |m: &[Vec<f64>]| m.iter().all(|r| r.is_empty());
                 let ss = if a.is_empty() && b.is_empty() && no_states(&c) {

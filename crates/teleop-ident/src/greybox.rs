@@ -188,6 +188,42 @@ pub struct GreyBoxData {
     pub outputs: Vec<Option<Vec<f64>>>,
 }
 
+/// The largest sample magnitude [`fit`] takes: the squared simulation error of 10⁶ samples of
+/// 10¹⁰⁰ is 10²⁰⁶, inside the f64 range, where one sample of 10³⁰⁸ made every cost infinite and
+/// the table NaN.
+pub const MAX_SAMPLE_MAGNITUDE: f64 = 1e100;
+
+/// Every logged sample within ±[`MAX_SAMPLE_MAGNITUDE`] (and finite), else an error naming the
+/// record, the sample and the limit.
+fn check_magnitudes(model: GreyBoxModel, data: &GreyBoxData) -> Result<()> {
+    let records = model
+        .inputs()
+        .iter()
+        .zip(data.inputs.iter().map(Some))
+        .chain(
+            model
+                .outputs()
+                .iter()
+                .zip(data.outputs.iter().map(Option::as_ref)),
+        );
+    for (name, rec) in records {
+        let Some(rec) = rec else { continue };
+        if let Some(k) = rec
+            .iter()
+            .position(|x| x.is_nan() || x.abs() > MAX_SAMPLE_MAGNITUDE)
+        {
+            return Err(IdentError::Invalid(format!(
+                "sample {} of {name} is {}; a fit takes samples within ±{} (their squared \
+                 errors must stay finite)",
+                k + 1,
+                teleop_lti::error::compact(rec[k]),
+                teleop_lti::error::compact(MAX_SAMPLE_MAGNITUDE)
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Options of [`fit`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -520,6 +556,7 @@ fn check_data(model: GreyBoxModel, data: &GreyBoxData, nfree: usize) -> Result<(
 /// for `n` free parameters), no excitation, an initial guess that is negative, has a
 /// non-positive mass or (with the stability constraint) is unstable.
 pub fn fit(model: GreyBoxModel, data: &GreyBoxData, opts: &GreyBoxOptions) -> Result<GreyBoxFit> {
+    check_magnitudes(model, data)?;
     let names = model.parameters();
     let np = names.len();
     if opts.initial.len() != np {
@@ -963,6 +1000,39 @@ mod tests {
         }
         assert!(f.rms_mm() < 1e-6);
         assert!(f.fixed[0] && f.notes[0].contains("m_n held"));
+    }
+
+    /// Regression (issue 14 class 4): one sample of 1e308 in the log gave a table of NaN
+    /// (every cost infinite); now it is refused by name, and the same log at the limit fits.
+    #[test]
+    fn hardening_class4_a_huge_sample_is_refused_not_fitted_to_nan() {
+        let truth = [0.02, 0.3, 1.2];
+        let mut data = novice_data(&truth, 0.0, 3);
+        let mut opts = GreyBoxOptions::new(GreyBoxModel::Novice);
+        opts.initial = vec![0.02, 0.15, 2.0];
+        data.outputs[0].as_mut().unwrap()[100] = 1e308;
+        let e = fit(GreyBoxModel::Novice, &data, &opts).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "sample 101 of x_n is 1e308; a fit takes samples within ±1e100 (their squared \
+             errors must stay finite)"
+        );
+        data.outputs[0].as_mut().unwrap()[100] = 0.0;
+        data.inputs[0][7] = -f64::INFINITY;
+        assert!(fit(GreyBoxModel::Novice, &data, &opts)
+            .unwrap_err()
+            .to_string()
+            .contains("sample 8 of x_nu is -inf"));
+        // an outlier at the limit: finite numbers (the fit is poor, as the data are)
+        data.inputs[0][7] = 0.0;
+        data.outputs[0].as_mut().unwrap()[100] = 1e100;
+        let f = fit(GreyBoxModel::Novice, &data, &opts).unwrap();
+        assert!(
+            f.parameters.iter().all(|p| p.is_finite()),
+            "{:?}",
+            f.parameters
+        );
+        assert!(f.rms_mm().is_finite());
     }
 
     /// Realistic noise: 0.5 mm white measurement noise on `x_n` (the seed's fit error is

@@ -124,45 +124,50 @@ pub fn hybrid_from_log(
             "frequency {x} rad/s: hybrid parameters need frequencies > 0"
         )));
     }
-    let est = |u: &str, y: &str| -> Result<Estimate> {
+    // the estimate of `name` from `u` to `y`, times a frequency-dependent factor `f`; an error
+    // (or a scaled value beyond the f64 range) names the parameter
+    let param = |name: &'static str,
+                 u: &str,
+                 y: &str,
+                 f: &dyn Fn(f64) -> Complex64|
+     -> Result<HybridParameter> {
         let (u, y) = (log.column(u)?, log.column(y)?);
-        match method {
+        let named = |e: IdentError| match e {
+            IdentError::Degenerate(m) => IdentError::Degenerate(format!("{name}: {m}")),
+            IdentError::Invalid(m) => IdentError::Invalid(format!("{name}: {m}")),
+            other => other,
+        };
+        let mut e = match method {
             Method::BlackmanTukey(m) => blackman_tukey(u, y, dt, m, w),
             Method::Welch(l) => welch(u, y, dt, l, w),
         }
-    };
-    // scale an estimate by a frequency-dependent factor
-    let scaled = |mut e: Estimate, f: &dyn Fn(f64) -> Complex64| {
+        .map_err(named)?;
         for k in 0..e.w.len() {
             let c = f(e.w[k]);
             e.response[k] *= c;
             e.std[k] *= c.norm();
+            let z = e.response[k];
+            if !(z.re.is_finite() && z.im.is_finite() && e.std[k].is_finite()) {
+                return Err(named(IdentError::Degenerate(format!(
+                    "the estimate at {} rad/s is beyond the f64 range",
+                    teleop_lti::error::compact(e.w[k])
+                ))));
+            }
         }
-        e
+        Ok(HybridParameter { name, estimate: e })
     };
+    let one = |_: f64| Complex64::new(1.0, 0.0);
     let neg = |_: f64| Complex64::new(-1.0, 0.0);
     Ok(match test {
         HybridTest::FreeMotion => vec![
-            HybridParameter {
-                name: "h11",
-                estimate: scaled(est(&cols.x_m, &cols.f_h)?, &|w| {
-                    Complex64::new(0.0, -1.0 / w)
-                }),
-            },
-            HybridParameter {
-                name: "h21",
-                estimate: scaled(est(&cols.x_m, &cols.x_s)?, &neg),
-            },
+            param("h11", &cols.x_m, &cols.f_h, &|w| {
+                Complex64::new(0.0, -1.0 / w)
+            })?,
+            param("h21", &cols.x_m, &cols.x_s, &neg)?,
         ],
         HybridTest::LockedMaster => vec![
-            HybridParameter {
-                name: "h12",
-                estimate: est(&cols.f_e, &cols.f_h)?,
-            },
-            HybridParameter {
-                name: "h22",
-                estimate: scaled(est(&cols.f_e, &cols.x_s)?, &|w| Complex64::new(0.0, -w)),
-            },
+            param("h12", &cols.f_e, &cols.f_h, &one)?,
+            param("h22", &cols.f_e, &cols.x_s, &|w| Complex64::new(0.0, -w))?,
         ],
     })
 }

@@ -57,6 +57,10 @@
 use crate::error::{IdentError, Result};
 use crate::quaternion::{det, mat_mul, mat_vec, transpose, Mat3, Quaternion, Vec3};
 
+/// The largest position coordinate a registration takes, m: residuals of 10¹⁰⁰ m square to
+/// 10²⁰⁰, inside the f64 range (one coordinate of 1e308 made a residual infinite).
+pub const MAX_COORDINATE: f64 = 1e100;
+
 /// One pose: a position (m) and optionally an orientation (unit quaternion).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
@@ -317,6 +321,7 @@ struct Fit {
 }
 
 impl Data {
+    /// See [`MAX_COORDINATE`].
     fn new(pairs: &[PosePair], opts: &RegistrationOptions) -> Result<Data> {
         let n = pairs.len();
         if n < 3 {
@@ -333,6 +338,15 @@ impl Data {
                         "pair {}: {side} position {:?} is not finite",
                         i + 1,
                         pose.position
+                    )));
+                }
+                if let Some(x) = pose.position.iter().find(|x| x.abs() > MAX_COORDINATE) {
+                    return Err(IdentError::Invalid(format!(
+                        "pair {}: {side} position coordinate {} is beyond ±{} m (the squared \
+                         residuals of a fit must stay finite)",
+                        i + 1,
+                        teleop_lti::error::compact(*x),
+                        teleop_lti::error::compact(MAX_COORDINATE)
                     )));
                 }
                 match (pose.orientation, with_q) {

@@ -79,11 +79,66 @@ fn check_records(u: &[f64], y: &[f64], dt: f64, need: usize, what: &str) -> Resu
     }
     if u.len() < need {
         return Err(IdentError::Degenerate(format!(
-            "{} samples are too few for {what}: at least {need} are needed",
-            u.len()
+            "{} samples are too few for {what}: at least {} are needed",
+            u.len(),
+            teleop_lti::message::count(need as u64)
         )));
     }
     Ok(())
+}
+
+/// A power of two `s` with `max |s x| ∈ [1, 2)` (1 for an all-zero record): the records are
+/// scaled by it before any sum of products, so that no sample within the f64 range (one of
+/// 1e308, say) overflows a covariance or a periodogram; a power of two scales exactly.
+fn unit_scale(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return 1.0;
+    }
+    2f64.powi(-(m.log2().floor() as i32))
+}
+
+/// The records scaled by [`unit_scale`], with the two scales `(s_u, s_y)`.
+fn scaled(u: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>, f64, f64) {
+    let (su, sy) = (unit_scale(u), unit_scale(y));
+    (
+        u.iter().map(|v| v * su).collect(),
+        y.iter().map(|v| v * sy).collect(),
+        su,
+        sy,
+    )
+}
+
+/// The estimate of the scaled records `(s_u u, s_y y)` as that of `(u, y)`: `Ĝ` and `σ` scale by
+/// `s_u/s_y`, `Φ̂_uu` by `1/s_u²` (saturating: it is not reported), the coherence not at all.
+///
+/// Errors ([`IdentError::Degenerate`]): a response or its deviation beyond the f64 range (records
+/// whose magnitudes differ by more than ~10³⁰⁸, e.g. one sample of 1e308 in an output).
+fn unscaled(mut e: Estimate, su: f64, sy: f64) -> Result<Estimate> {
+    let g = su / sy;
+    for z in &mut e.response {
+        *z *= g;
+    }
+    for s in &mut e.std {
+        *s *= g;
+    }
+    for p in &mut e.phi_uu {
+        *p = (*p / su / su).min(f64::MAX);
+    }
+    let bad = (0..e.w.len()).find(|&k| {
+        let z = e.response[k];
+        !(z.re.is_finite() && z.im.is_finite() && e.std[k].is_finite())
+    });
+    if let Some(k) = bad {
+        // the ratio of the records' scales as a power of ten (itself beyond the f64 range)
+        let decades = ((su.log2() - sy.log2()) * std::f64::consts::LOG10_2).round();
+        return Err(IdentError::Degenerate(format!(
+            "the estimate at {} rad/s is beyond the f64 range (the output's scale is about \
+             1e{decades} times the input's: a sample far outside the others?)",
+            teleop_lti::error::compact(e.w[k]),
+        )));
+    }
+    Ok(e)
 }
 
 fn demean(x: &[f64]) -> Vec<f64> {
@@ -144,9 +199,16 @@ pub fn blackman_tukey(u: &[f64], y: &[f64], dt: f64, m: usize, w: &[f64]) -> Res
             "the lag window width M must be >= 1".into(),
         ));
     }
-    check_records(u, y, dt, 2 * m, &format!("a lag window of width M = {m}"))?;
+    check_records(
+        u,
+        y,
+        dt,
+        m.saturating_mul(2),
+        &format!("a lag window of width M = {m}"),
+    )?;
     check_grid(w, dt)?;
-    let (u, y) = (demean(u), demean(y));
+    let (u, y, su, sy) = scaled(u, y);
+    let (u, y) = (demean(&u), demean(&y));
     let ruu = covariances(&u, &u, m);
     let ryy = covariances(&y, &y, m);
     let ryu = covariances(&y, &u, m);
@@ -172,7 +234,7 @@ pub fn blackman_tukey(u: &[f64], y: &[f64], dt: f64, m: usize, w: &[f64]) -> Res
         syy.push(py * dt);
     }
     let tw: f64 = win[0] * win[0] + 2.0 * win[1..].iter().map(|x| x * x).sum::<f64>();
-    finish(w, syu, suu, syy, u.len() as f64 / tw)
+    unscaled(finish(w, syu, suu, syy, u.len() as f64 / tw)?, su, sy)
 }
 
 fn check_grid(w: &[f64], dt: f64) -> Result<()> {
@@ -203,10 +265,11 @@ pub fn welch(u: &[f64], y: &[f64], dt: f64, len: usize, w: &[f64]) -> Result<Est
         u,
         y,
         dt,
-        2 * len,
+        len.saturating_mul(2),
         &format!("Welch segments of {len} samples"),
     )?;
     check_grid(w, dt)?;
+    let (u, y, su, sy) = scaled(u, y);
     let hop = len / 2;
     let segments = (u.len() - len) / hop + 1;
     let win: Vec<f64> = (0..len)
@@ -244,5 +307,93 @@ pub fn welch(u: &[f64], y: &[f64], dt: f64, len: usize, w: &[f64]) -> Result<Est
     let suu = suu.into_iter().map(|x| x * scale).collect();
     let syy = syy.into_iter().map(|x| x * scale).collect();
     let c = 0.167_f64;
-    finish(w, syu, suu, syy, segments as f64 / (1.0 + 2.0 * c * c))
+    unscaled(
+        finish(w, syu, suu, syy, segments as f64 / (1.0 + 2.0 * c * c))?,
+        su,
+        sy,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A first-order response y(t) = 0.7 y(t-1) + 0.3 u(t) driven by a deterministic
+    /// pseudo-random input.
+    fn records(n: usize) -> (Vec<f64>, Vec<f64>) {
+        let mut state = 12345u64;
+        let u: Vec<f64> = (0..n)
+            .map(|_| {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let mut y = vec![0.0; n];
+        for t in 0..n {
+            y[t] = 0.3 * u[t] + if t > 0 { 0.7 * y[t - 1] } else { 0.0 };
+        }
+        (u, y)
+    }
+
+    /// Regression (issue 14 class 4): one sample of 1e308 overflowed the covariances and the
+    /// table was NaN. The records are scaled by powers of two first, so the estimate of
+    /// (2^a u, 2^b y) is exactly 2^(b-a) times that of (u, y), and finite at the ends of the
+    /// f64 range.
+    #[test]
+    fn hardening_class4_spectral_estimates_are_finite_and_scale_exactly() {
+        let (u, y) = records(2000);
+        let w = [0.5, 1.0, 2.0];
+        for (a, b) in [(900, 0), (-900, 100), (-500, 500), (0, 0)] {
+            let (sa, sb) = (2f64.powi(a), 2f64.powi(b));
+            let us: Vec<f64> = u.iter().map(|v| v * sa).collect();
+            let ys: Vec<f64> = y.iter().map(|v| v * sb).collect();
+            for est in [
+                (
+                    blackman_tukey(&u, &y, 1.0, 50, &w),
+                    blackman_tukey(&us, &ys, 1.0, 50, &w),
+                ),
+                (welch(&u, &y, 1.0, 200, &w), welch(&us, &ys, 1.0, 200, &w)),
+            ] {
+                let (e0, e1) = (est.0.unwrap(), est.1.unwrap());
+                for k in 0..w.len() {
+                    let g = e0.response[k] * (sb / sa);
+                    assert_eq!(e1.response[k], g, "(a, b) = ({a}, {b}), k = {k}");
+                    assert_eq!(e1.coherence[k], e0.coherence[k]);
+                }
+            }
+        }
+        // the same estimate is close to the true response 0.3/(1 - 0.7 e^{-jw}) at low w
+        let e = blackman_tukey(&u, &y, 1.0, 50, &w).unwrap();
+        let truth = 0.3 / (Complex64::new(1.0, 0.0) - 0.7 * Complex64::from_polar(1.0, -0.5));
+        assert!(
+            (e.response[0] - truth).norm() < 0.1 * truth.norm(),
+            "{}",
+            e.response[0]
+        );
+        // one huge sample: finite numbers (dominated by the outlier, as the data are) when the
+        // estimate is within the f64 range, an error that says so when it is not
+        for (spike, representable) in [(1e300, true), (1e308, false)] {
+            let mut y_out = y.clone();
+            y_out[700] = spike;
+            for e in [
+                blackman_tukey(&u, &y_out, 1.0, 50, &w),
+                welch(&u, &y_out, 1.0, 200, &w),
+            ] {
+                match e {
+                    Ok(e) => {
+                        assert!(representable, "{spike}");
+                        assert!(e
+                            .response
+                            .iter()
+                            .all(|z| z.re.is_finite() && z.im.is_finite()));
+                        assert!(e.coherence.iter().chain(&e.std).all(|x| x.is_finite()));
+                    }
+                    Err(e) => {
+                        assert!(!representable, "{spike}: {e}");
+                        assert!(e.to_string().contains("beyond the f64 range"), "{e}");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -596,15 +596,25 @@ fn external(found: Result<usize>, names: &[String], name: &str) -> Result<usize>
 }
 
 /// The number of samples `n = τ/T`, failing unless `τ` is an integer multiple of `T` to `10⁻⁹`
-/// relative.
+/// relative and at most [`MAX_DELAY_STEPS`](crate::limits::MAX_DELAY_STEPS) (so the count
+/// converts to an integer exactly).
 pub(crate) fn samples_of(tau: f64, dt: f64) -> Result<usize> {
     let r = tau / dt;
+    if crate::limits::steps(r, crate::limits::MAX_DELAY_STEPS).is_none() {
+        return Err(LtiError::InvalidArgument {
+            name: "delay".into(),
+            reason: crate::limits::steps_message(tau, dt, crate::limits::MAX_DELAY_STEPS),
+        });
+    }
     let n = r.round();
     if (r - n).abs() > 1e-9 * r.max(1.0) {
         return Err(LtiError::InvalidArgument {
             name: "delay".into(),
             reason: format!(
-                "{tau} s is not an integer multiple of the sampling period {dt} s ({r} samples)"
+                "{} s is not an integer multiple of the sampling period {} s ({} samples)",
+                crate::error::compact(tau),
+                crate::error::compact(dt),
+                crate::error::compact(r)
             ),
         });
     }

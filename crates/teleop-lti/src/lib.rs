@@ -11,6 +11,7 @@
 
 pub mod domain;
 pub mod error;
+pub mod limits;
 pub mod linalg;
 pub mod message;
 pub mod poly;

@@ -228,6 +228,12 @@ impl DelaySim {
                 });
             }
             let q = tau / dt;
+            if crate::limits::steps(q, crate::limits::MAX_DELAY_STEPS).is_none() {
+                return Err(LtiError::InvalidArgument {
+                    name: "delay".into(),
+                    reason: crate::limits::steps_message(tau, dt, crate::limits::MAX_DELAY_STEPS),
+                });
+            }
             let mut j = q.floor();
             let mut f = q - j;
             if f > 1.0 - 1e-9 {

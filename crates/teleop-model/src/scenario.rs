@@ -326,10 +326,7 @@ impl SamplingSpec {
     }
 }
 
-/// The longest channel delay of a sampled scenario, in sampling periods: each period of delay
-/// adds two states (one per direction) to the sampled loop, whose eigenvalues every analysis
-/// computes densely.
-pub const MAX_SAMPLED_DELAY_PERIODS: usize = 200;
+pub use teleop_lti::limits::MAX_SAMPLED_DELAY_PERIODS;
 
 /// The channel delay `delay` (s) of a sampled scenario as a whole number `d` of sampling
 /// periods `period` (s): the sampled loop models it exactly as `z^{−d}` in each direction
@@ -435,9 +432,7 @@ impl Default for TrajectorySpec {
 /// The trajectory kinds of [`TrajectorySpec::kind`].
 pub const TRAJECTORY_KINDS: [&str; 4] = ["steps", "sinusoid", "multisine", "csv"];
 
-/// The most steps a simulation may take (`duration/dt`): a run keeps every sample of about
-/// ten signals, 2·10⁶ steps ≈ 180 MB.
-pub const MAX_SIMULATION_STEPS: f64 = 2e6;
+pub use teleop_lti::limits::MAX_SIMULATION_STEPS;
 
 /// Time-domain simulation options (`[simulation]`, used by `teleop simulate`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -1115,6 +1110,8 @@ fn check_tf(tf: &TfSpec, max_excess: usize) -> Result<(), String> {
     if tf.num.is_empty() || tf.den.is_empty() {
         return Err("num and den must not be empty".to_string());
     }
+    teleop_lti::limits::check_coefficients(tf.num.len().max(tf.den.len()))
+        .map_err(|e| format!("num or den has {e}"))?;
     if tf.num.iter().chain(&tf.den).any(|x| !x.is_finite()) {
         return Err("coefficients must be finite".to_string());
     }
@@ -1159,8 +1156,7 @@ pub struct HumanArchitectureSpec {
     pub model_mediated: bool,
 }
 
-/// The largest analysis grid a scenario may ask for (as `--w` allows).
-pub const MAX_GRID_POINTS: usize = 1_000_000;
+pub use teleop_lti::limits::MAX_GRID_POINTS;
 
 /// The human-kind architecture names.
 pub const HUMAN_ARCHITECTURES: [&str; 8] = ["PP", "PF", "PFP", "PFPF", "M", "MP", "MFP", "general"];

@@ -203,6 +203,8 @@ impl WeightSpec {
                     high: None,
                     corner_hz: None,
                 } => {
+                    teleop_lti::limits::check_coefficients(n.len().max(d.len()))
+                        .map_err(|e| format!("num or den has {e}"))?;
                     let w = Tf::continuous(n, d).map_err(|e| {
                         format!("num = {n:?}, den = {d:?} is not a transfer function: {e}")
                     })?;

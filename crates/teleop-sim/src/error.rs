@@ -48,7 +48,12 @@ impl fmt::Display for SimError {
                 key,
                 value,
                 problem,
-            } => write!(f, "{key} = {value}: {problem}"),
+            } => write!(
+                f,
+                "{} = {}: {problem}",
+                teleop_lti::message::key(key),
+                teleop_lti::error::compact(*value)
+            ),
             SimError::Invalid(s) => write!(f, "{s}"),
             SimError::Csv {
                 file,
@@ -116,15 +121,30 @@ pub(crate) fn probability(key: &str, value: f64) -> Result<()> {
 
 /// The number of whole steps of `dt` in `duration`, failing unless `duration` is a multiple of
 /// `dt` to 1e-9 relative (a delay that is not a whole number of steps cannot be exact).
+///
+/// The count is checked against [`MAX_DELAY_STEPS`](teleop_lti::limits::MAX_DELAY_STEPS) before
+/// anything is sized by it (a delay line holds one packet per step).
 pub(crate) fn whole_steps(key: &str, duration: f64, dt: f64) -> Result<usize> {
     non_negative(key, duration)?;
     let ratio = duration / dt;
+    let limit = teleop_lti::limits::MAX_DELAY_STEPS;
+    if teleop_lti::limits::steps(ratio, limit).is_none() {
+        return Err(SimError::Parameter {
+            key: key.to_string(),
+            value: duration,
+            problem: teleop_lti::limits::steps_message(duration, dt, limit),
+        });
+    }
     let n = ratio.round();
     if (ratio - n).abs() > 1e-9 * ratio.abs().max(1.0) {
         return Err(SimError::Parameter {
             key: key.to_string(),
             value: duration,
-            problem: format!("must be a whole number of steps of {dt} s (it is {ratio} steps)"),
+            problem: format!(
+                "must be a whole number of steps of {} s (it is {} steps)",
+                teleop_lti::error::compact(dt),
+                teleop_lti::error::compact(ratio)
+            ),
         });
     }
     Ok(n as usize)

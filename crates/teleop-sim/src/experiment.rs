@@ -71,7 +71,8 @@ pub fn silent<R>(f: impl FnOnce(&Control<'_>) -> R) -> R {
     })
 }
 
-/// A table cell: a number (in the unit its column names) or a text (`unstable`, a label).
+/// A table cell: a number (in the unit its column names), a text (`unstable`, a label), or a
+/// value that could not be computed (its table's report says why in a note).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Cell {
@@ -79,11 +80,30 @@ pub enum Cell {
     Num(f64),
     /// A text.
     Text(String),
+    /// Not computed: `null` in JSON, `-` in text, empty in CSV — never NaN or infinity.
+    Missing,
 }
 
+impl Cell {
+    /// Whether this cell holds no number ([`Cell::Missing`], or a non-finite [`Cell::Num`]).
+    pub fn is_missing(&self) -> bool {
+        match self {
+            Cell::Num(x) => !x.is_finite(),
+            Cell::Text(_) => false,
+            Cell::Missing => true,
+        }
+    }
+}
+
+/// A finite number is a [`Cell::Num`]; NaN or an infinity (a statistic of no values, a
+/// diverged run) is [`Cell::Missing`], so no table prints one.
 impl From<f64> for Cell {
     fn from(x: f64) -> Self {
-        Cell::Num(x)
+        if x.is_finite() {
+            Cell::Num(x)
+        } else {
+            Cell::Missing
+        }
     }
 }
 
@@ -156,7 +176,8 @@ impl Table {
             let cells: Vec<String> = row
                 .iter()
                 .map(|c| match c {
-                    Cell::Num(x) => format!("{x}"),
+                    Cell::Num(x) if x.is_finite() => format!("{x}"),
+                    Cell::Num(_) | Cell::Missing => String::new(),
                     Cell::Text(s) => quote(s),
                 })
                 .collect();

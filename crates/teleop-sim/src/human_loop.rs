@@ -1192,6 +1192,7 @@ pub struct HumanRun {
 pub fn simulate_human(s: &Scenario) -> Result<HumanRun> {
     let cfg = HumanLoopConfig::from_scenario(s)?;
     let duration = s.simulation.duration();
+    check_duration(duration, cfg.dt)?;
     let trajectory = trajectory_of(s, duration)?;
     HumanLoop::new(&cfg)?.run(&trajectory, duration)
 }

@@ -269,11 +269,14 @@ pub fn novice_population(
     duration: f64,
     ctl: &Control<'_>,
 ) -> Result<Population> {
-    if n == 0 {
+    if n == 0 || n > teleop_lti::limits::MAX_RUNS {
         return Err(SimError::Parameter {
             key: "runs".into(),
-            value: 0.0,
-            problem: "a population needs at least one run".into(),
+            value: n as f64,
+            problem: format!(
+                "a population needs between 1 and {} runs",
+                teleop_lti::limits::MAX_RUNS
+            ),
         });
     }
     non_negative("cv", cv)?;
@@ -369,7 +372,17 @@ pub fn run_experiment(
     let total = n * archs.len();
     let offset = AtomicUsize::new(0);
     let mut drawn: Option<Population> = None;
+    let mut missing_notes = Vec::new();
     for (a, arch) in archs.iter().enumerate() {
+        if a > 0 && ctl.cancelled() {
+            // said, not silently dropped
+            report.interrupted = true;
+            missing_notes.push(format!(
+                "{arch}: not run — the experiment was stopped (--time-limit or Ctrl-C) before it \
+                 started; no table."
+            ));
+            continue;
+        }
         let s = table_one_scenario(arch)?;
         let base = offset.load(Ordering::Relaxed);
         let progress = |d: usize, _: usize| (ctl.progress)(base + d, total);
@@ -398,8 +411,22 @@ pub fn run_experiment(
             ("lag (ms)", |r| r.lag * 1e3),
             ("oscillation index", |r| r.oscillation_index),
         ];
+        if pop.runs.is_empty() {
+            missing_notes.push(format!(
+                "{arch}: no run finished before the stop (--time-limit or Ctrl-C), so its \
+                 statistics are not computed (-, null in JSON)."
+            ));
+        }
         for (name, f) in rows {
             let m = pop.summary(f);
+            if m.non_finite > 0 {
+                missing_notes.push(format!(
+                    "{arch}: {} of {} runs gave no finite {name} (a diverged run); the \
+                     statistics are over the others.",
+                    m.non_finite,
+                    pop.runs.len()
+                ));
+            }
             let mut row = vec![Cell::from(name)];
             for x in [m.mean, m.sd, m.p5, m.p25, m.p50, m.p75, m.p95, m.min, m.max] {
                 row.push(significant(x, 4).into());
@@ -410,10 +437,7 @@ pub fn run_experiment(
         if a == 0 {
             drawn = Some(pop);
         }
-        if ctl.cancelled() {
-            report.interrupted = true;
-            break;
-        }
+        report.interrupted |= ctl.cancelled();
     }
     if let Some(pop) = drawn {
         let mut t = Table::new(
@@ -448,7 +472,8 @@ pub fn run_experiment(
         }
         report.tables.push(t);
     }
-    report.notes = vec![
+    report.notes = missing_notes;
+    report.notes.extend([
         "Each novice is drawn once and simulated with both architectures (run i uses the \
          generator of seed + i), so the two tables compare the same population."
             .into(),
@@ -460,6 +485,6 @@ pub fn run_experiment(
         "The distribution's spread is our choice (the paper gives one parameter set); lags and \
          errors scale with it — rerun with other seeds or --runs to see the sampling error."
             .into(),
-    ];
+    ]);
     Ok(report)
 }

@@ -85,6 +85,18 @@ impl Recorder {
         &self.columns[index]
     }
 
+    /// The first `rows` rows (all of them if there are fewer).
+    pub fn truncated(&self, rows: usize) -> Recorder {
+        Recorder {
+            names: self.names.clone(),
+            columns: self
+                .columns
+                .iter()
+                .map(|c| c[..rows.min(c.len())].to_vec())
+                .collect(),
+        }
+    }
+
     /// Write a header line of the names and one line per row.
     pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
         writeln!(w, "{}", self.names.join(","))?;

@@ -294,7 +294,21 @@ pub fn trajectory_of(s: &Scenario, duration: f64) -> Result<Trajectory> {
             let move_time = tr.move_time.unwrap_or(0.5);
             positive("simulation.trajectory.dwell", dwell)?;
             positive("simulation.trajectory.move_time", move_time)?;
-            let n = (duration / (dwell + move_time)).ceil() as usize + 1;
+            // one target per segment, sized before anything is allocated
+            let segments = (duration / (dwell + move_time)).ceil();
+            let n = teleop_lti::limits::steps(segments, MAX_SIMULATION_STEPS).ok_or_else(|| {
+                SimError::Parameter {
+                    key: "simulation.trajectory.dwell".into(),
+                    value: dwell,
+                    problem: format!(
+                        "{} s of dwell and move make {} segments in {} s; at most {} are allowed",
+                        teleop_lti::error::compact(dwell + move_time),
+                        teleop_lti::error::compact(segments),
+                        teleop_lti::error::compact(duration),
+                        teleop_lti::error::compact(MAX_SIMULATION_STEPS)
+                    ),
+                }
+            })? + 1;
             Trajectory::Steps(Steps::random(tr.seed, n, amplitude, dwell, move_time)?)
         }
     })
@@ -328,12 +342,35 @@ pub struct RunMetrics {
     /// Lag of the follower behind the leader by cross-correlation (search ±2 s, or a third of
     /// the run if shorter); `None` when it cannot be computed (a constant signal, a short run).
     pub lag: Option<Lag>,
+    /// Why `lag` is `None` (absent when it is computed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lag_reason: Option<String>,
     /// Fraction of the position error's energy above 2 Hz ([`metrics::oscillation_index`]).
     pub oscillation_index: f64,
     /// The channel's energy balance.
     pub channel_energy: ChannelEnergy,
     /// Largest |follower position|, m (a divergence indicator).
     pub max_follower: f64,
+}
+
+/// The magnitude beyond which a recorded signal counts as diverged ([`SimRun::divergence`]):
+/// 10⁵⁰ (m, N, J — far beyond anything physical). Below it every metric of [`RunMetrics`] is a
+/// finite number: the largest intermediate, the product of two sums of 2·10⁶ squares in the
+/// lag's correlation, stays below 10²¹⁴.
+pub const DIVERGENCE_BOUND: f64 = 1e50;
+
+/// Where a run diverged: the first sample at which a recorded signal is not finite or exceeds
+/// [`DIVERGENCE_BOUND`] in magnitude.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Divergence {
+    /// The time of that sample, s.
+    pub time: f64,
+    /// The signal (a column of the record).
+    pub signal: String,
+    /// Its value there (may be infinite or NaN).
+    pub value: f64,
+    /// The samples before it, all within the bound.
+    pub finite_samples: usize,
 }
 
 /// The cut-off of the oscillation index, Hz: above the operator's voluntary bandwidth.
@@ -346,13 +383,11 @@ fn model_err(e: teleop_model::ModelError) -> SimError {
 /// A run of `duration` s (> 0) at step `dt` takes at most [`MAX_SIMULATION_STEPS`] steps.
 pub(crate) fn check_duration(duration: f64, dt: f64) -> Result<()> {
     positive("simulation.duration", duration)?;
-    if duration / dt > MAX_SIMULATION_STEPS {
+    if teleop_lti::limits::steps(duration / dt, MAX_SIMULATION_STEPS).is_none() {
         return Err(SimError::Parameter {
             key: "simulation.duration".into(),
             value: duration,
-            problem: format!(
-                "at a step of {dt} s this is more than {MAX_SIMULATION_STEPS:.0e} steps"
-            ),
+            problem: teleop_lti::limits::steps_message(duration, dt, MAX_SIMULATION_STEPS),
         });
     }
     Ok(())
@@ -442,6 +477,40 @@ impl SimRun {
         self.record.column(name)
     }
 
+    /// The first sample at which any recorded signal is not finite or larger in magnitude than
+    /// [`DIVERGENCE_BOUND`] (signals in column order at that sample), `None` if the whole run
+    /// stays within it. The metrics of a diverged run are those of
+    /// [`SimRun::truncated`]`(finite_samples)`.
+    pub fn divergence(&self) -> Option<Divergence> {
+        let names = self.record.names();
+        let t = self.record.column_at(0);
+        let first = (0..names.len())
+            .filter_map(|j| {
+                let c = self.record.column_at(j);
+                c.iter()
+                    .position(|x| x.is_nan() || x.abs() > DIVERGENCE_BOUND)
+                    .map(|k| (k, j))
+            })
+            .min()?;
+        let (k, j) = first;
+        Some(Divergence {
+            time: t.get(k).copied().unwrap_or(k as f64 * self.dt),
+            signal: names[j].clone(),
+            value: self.record.column_at(j)[k],
+            finite_samples: k,
+        })
+    }
+
+    /// The run cut to its first `samples` samples.
+    pub fn truncated(&self, samples: usize) -> SimRun {
+        SimRun {
+            record: self.record.truncated(samples),
+            dt: self.dt,
+            trajectory: self.trajectory.clone(),
+            kind: self.kind,
+        }
+    }
+
     /// The metrics of the run ([`RunMetrics`]).
     pub fn metrics(&self) -> Result<RunMetrics> {
         let pairs = TrackingPairs::of_outputs(self.kind, self.record.names());
@@ -459,7 +528,10 @@ impl SimRun {
         let steady_state_position = metrics::steady_state_error(&e_x, 0.0, self.dt, segments, 0.5)?;
         let steady_state_force = metrics::steady_state_error(&e_f, 0.0, self.dt, segments, 0.5)?;
         let span = self.dt * lead.len() as f64;
-        let lag = metrics::lag(lead, follow, self.dt, 2.0f64.min(span / 3.0)).ok();
+        let (lag, lag_reason) = match metrics::lag(lead, follow, self.dt, 2.0f64.min(span / 3.0)) {
+            Ok(l) => (Some(l), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
         let oscillation_index = metrics::oscillation_index(&e_x, self.dt, OSCILLATION_CUTOFF_HZ)?;
         let ports = ChannelPorts::of_outputs(self.kind, self.record.names());
         let f1: Vec<f64> = self
@@ -485,6 +557,7 @@ impl SimRun {
             steady_state_position,
             steady_state_force,
             lag,
+            lag_reason,
             oscillation_index,
             channel_energy,
             max_follower: follow.iter().fold(0.0, |m, x| m.max(x.abs())),

@@ -343,13 +343,16 @@ impl Samples {
         Ok(Samples { t, x })
     }
 
-    /// Read and parse a CSV trajectory file.
+    /// Read and parse a CSV trajectory file (at most
+    /// [`MAX_INPUT_BYTES`](teleop_lti::limits::MAX_INPUT_BYTES)).
     pub fn from_csv_file(path: &std::path::Path) -> Result<Self> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
-            file: name.clone(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::File::open(path)
+            .and_then(teleop_lti::limits::read_text)
+            .map_err(|e| SimError::Io {
+                file: name.clone(),
+                message: e.to_string(),
+            })?;
         Self::parse_csv(&text, &name)
     }
 

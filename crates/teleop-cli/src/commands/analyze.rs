@@ -50,17 +50,7 @@ pub struct AnalyzeArgs {
 pub fn load(args: &AnalyzeArgs) -> Result<(String, Scenario)> {
     let (name, text) = match args.file.as_deref() {
         None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string()),
-        Some("-") => {
-            let mut s = String::new();
-            std::io::Read::read_to_string(&mut std::io::stdin(), &mut s)
-                .map_err(|e| InputError::new("<stdin>", format!("cannot read: {e}")))?;
-            ("<stdin>".to_string(), s)
-        }
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| InputError::new(path, format!("cannot read the file: {e}")))?;
-            (path.to_string(), text)
-        }
+        Some(path) => crate::sysfile::read_source(path)?,
     };
     let scenario = Scenario::parse(&text).map_err(|e| {
         let looks_like_system = text.trim_start().starts_with('{')
@@ -81,6 +71,26 @@ pub fn load(args: &AnalyzeArgs) -> Result<(String, Scenario)> {
 
 fn clist(v: &[Complex64]) -> Value {
     Value::Array(v.iter().map(|z| json!(cjson(*z))).collect())
+}
+
+/// Why the Z-width has no number of decades (`None` when it has one): at every grid frequency
+/// `Z_min = h11` is zero or `Z_max = Δh/h22` is infinite (h22 = 0), seed 002 eq. (7) — the
+/// width is unbounded, not a number to print.
+fn unbounded_z_width(z: &teleop_model::twoport::ZWidth) -> Option<String> {
+    if z.min_decades.is_finite() {
+        return None;
+    }
+    let zero_min = z.z_min.iter().any(|x| x.norm() == 0.0);
+    let infinite_max = z
+        .z_max
+        .iter()
+        .any(|x| !(x.re.is_finite() && x.im.is_finite()));
+    let why = match (zero_min, infinite_max) {
+        (true, true) => "Z_min = |h11| = 0 and Z_max = |Δh/h22| infinite (h22 = 0)",
+        (true, false) => "Z_min = |h11| = 0",
+        (false, _) => "Z_max = |Δh/h22| infinite (h22 = 0)",
+    };
+    Some(format!("unbounded at every grid frequency ({why})"))
 }
 
 /// A finite number as JSON, `null` otherwise (JSON has no infinity).
@@ -210,6 +220,7 @@ pub fn report_json(scenario: Value, r: &Report) -> Value {
             "z_max": clist(&r.z_width.z_max),
             "decades": r.z_width.decades.iter().map(|&x| fnum(x)).collect::<Vec<_>>(),
             "min_decades": fnum(r.z_width.min_decades),
+            "min_decades_reason": unbounded_z_width(&r.z_width),
         },
         "passivity": {
             "max_scattering_norm": fnum(r.scattering.max_norm),
@@ -503,10 +514,13 @@ pub fn report_text(source: &str, r: &Report) -> String {
     );
     line(
         &mut out,
-        format!(
-            "  Z-width: min {} decades over the grid",
-            num(r.z_width.min_decades)
-        ),
+        match unbounded_z_width(&r.z_width) {
+            None => format!(
+                "  Z-width: min {} decades over the grid",
+                num(r.z_width.min_decades)
+            ),
+            Some(why) => format!("  Z-width: {why}"),
+        },
     );
     out.push('\n');
     let picks = pick_rows(w.len(), 9);
@@ -622,7 +636,17 @@ fn closed_loop_text(out: &mut String, r: &Report, cl: &ClosedLoopReport) {
 
 /// Complex numbers on one line, comma-separated.
 fn inline_list(v: &[Complex64]) -> String {
-    v.iter().map(|z| complex(*z)).collect::<Vec<_>>().join(", ")
+    v.iter()
+        .map(|z| {
+            if z.re == f64::NEG_INFINITY {
+                // s = ln(z)/T of a sampled pole at z = 0 (a deadbeat mode)
+                "−∞ (z = 0)".to_string()
+            } else {
+                complex(*z)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// `n` indices spread over `0..len` (all when `len <= n`).

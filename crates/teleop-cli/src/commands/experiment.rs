@@ -76,7 +76,8 @@ fn list(entries: &[Entry]) -> Output {
 
 fn cell_text(c: &Cell) -> String {
     match c {
-        Cell::Num(x) => num(*x),
+        Cell::Num(x) if x.is_finite() => num(*x),
+        Cell::Num(_) | Cell::Missing => "-".into(),
         Cell::Text(s) => s.clone(),
     }
 }
@@ -102,6 +103,9 @@ pub fn render_text(r: &Report) -> String {
             .map(|row| row.iter().map(cell_text).collect())
             .collect();
         out.push_str(&table(&t.columns, &rows));
+        if t.rows.iter().flatten().any(Cell::is_missing) {
+            out.push_str("(-: not computed, see the notes)\n");
+        }
     }
     if !r.notes.is_empty() {
         out.push_str("\nnotes:\n");
@@ -140,8 +144,17 @@ pub fn run(a: &ExperimentArgs) -> Result<Output> {
             ),
         )
     })?;
-    if a.runs == Some(0) {
-        return Err(InputError::new("--runs", "must be at least 1").into());
+    let max_runs = teleop_lti::limits::MAX_RUNS;
+    if let Some(n) = a.runs.filter(|&n| n == 0 || n > max_runs) {
+        return Err(InputError::new(
+            "--runs",
+            format!(
+                "{} runs: a population needs between 1 and {} runs",
+                teleop_lti::message::count(n as u64),
+                teleop_lti::message::count(max_runs as u64)
+            ),
+        )
+        .into());
     }
     if !entry.monte_carlo {
         let flag = match (a.runs, a.seed) {

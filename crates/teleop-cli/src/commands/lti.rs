@@ -207,7 +207,12 @@ pub fn response_table(
                 vec![
                     num(wk),
                     short(g.norm()),
-                    format!("{:.2}", 20.0 * g.norm().log10()),
+                    if g.norm() == 0.0 {
+                        // a zero gain: 20 log10 0, exactly
+                        "−∞".to_string()
+                    } else {
+                        format!("{:.2}", 20.0 * g.norm().log10())
+                    },
                     format!("{:.2}", g.arg().to_degrees()),
                 ]
             })
@@ -337,8 +342,9 @@ pub fn norm(args: &NormArgs) -> Result<Output> {
     Ok(out(Value::Object(obj), text))
 }
 
-/// The longest input delay, in samples, that `c2d` realises exactly (one state per sample).
-pub const MAX_DELAY_SAMPLES: usize = 10_000;
+/// The longest input delay, in samples, that `c2d` realises exactly (one state per sample;
+/// [`teleop_lti::limits::MAX_DELAY_SAMPLES`]).
+pub const MAX_DELAY_SAMPLES: usize = teleop_lti::limits::MAX_DELAY_SAMPLES;
 
 /// `teleop lti c2d`.
 pub fn c2d(args: &C2dArgs) -> Result<Output> {
@@ -416,6 +422,20 @@ pub fn c2d(args: &C2dArgs) -> Result<Output> {
         // A delay of k whole samples becomes z^-k (k shift-register states): exact for ZOH,
         // where the hold commutes with the delay, and the usual mapping for the others.
         (model, Some(tau)) => {
+            // more samples than c2d realises: refused before any count is converted
+            let samples = tau / args.dt;
+            if samples > (MAX_DELAY_SAMPLES as f64) + 0.5 {
+                return Err(InputError::new(
+                    source.as_str(),
+                    format!(
+                        "the delay is {} samples at dt = {} s, more than the {MAX_DELAY_SAMPLES} \
+                         states c2d will add for it",
+                        num(samples.round()),
+                        num(args.dt)
+                    ),
+                )
+                .into());
+            }
             let sampled = work.system.to_ss()?.c2d(args.dt, method)?;
             let delayed = match DelaySs::with_input_delay(sampled.clone(), tau) {
                 Ok(d) => d,
@@ -432,17 +452,6 @@ pub fn c2d(args: &C2dArgs) -> Result<Output> {
                 .delay_samples()
                 .and_then(|v| v.first().copied())
                 .unwrap_or(0);
-            if k > MAX_DELAY_SAMPLES {
-                return Err(InputError::new(
-                    source.as_str(),
-                    format!(
-                        "the delay is {k} samples at dt = {} s, more than the {MAX_DELAY_SAMPLES} \
-                         states c2d will add for it",
-                        num(args.dt)
-                    ),
-                )
-                .into());
-            }
             let tf_form = match model {
                 Model::Ss(_) => None,
                 Model::Tf { tf, input, output } => {

@@ -139,8 +139,7 @@ fn problem(a: &QcArgs) -> Result<(String, QcSystem, teleop_qc::tdpo::Tdpo, Vec<M
     let Some(path) = &a.scenario else {
         return Err(InputError::new("SCENARIO", "give a scenario file or --case-study").into());
     };
-    let src = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path.clone(), format!("cannot read: {e}")))?;
+    let (_, src) = crate::sysfile::read_source(path)?;
     let s = QcScenario::parse(&src).map_err(|e| InputError::new(path.clone(), e.to_string()))?;
     Ok((s.name, s.system, s.tdpo, s.priority, s.grid))
 }
@@ -437,6 +436,26 @@ pub fn qc(a: &QcArgs) -> Result<Output> {
                 })
             })
             .collect::<Result<_, _>>()?;
+    }
+    let cells = grid
+        .configs
+        .len()
+        .saturating_mul(grid.nm.len())
+        .saturating_mul(grid.ns.len());
+    let max_cells = teleop_lti::limits::MAX_QC_CELLS;
+    if cells > max_cells {
+        return Err(InputError::new(
+            "grid",
+            format!(
+                "{} configurations x {} N_m x {} N_s are {} cells; at most {} are allowed",
+                grid.configs.len(),
+                grid.nm.len(),
+                grid.ns.len(),
+                teleop_lti::message::count(cells as u64),
+                max_cells
+            ),
+        )
+        .into());
     }
     let synth = by_name(&a.synthesis).ok_or_else(|| {
         InputError::new(

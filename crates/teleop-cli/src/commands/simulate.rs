@@ -19,7 +19,9 @@ use teleop_lti::error::compact;
 use teleop_model::scenario::SystemKind;
 use teleop_model::sim_spec::needs_human_engine;
 use teleop_sim::human_loop::{simulate_human, HumanMetrics};
-use teleop_sim::scenario_sim::{simulate as run_simulation, RunMetrics, SimRun, TrackingPairs};
+use teleop_sim::scenario_sim::{
+    simulate as run_simulation, RunMetrics, SimRun, TrackingPairs, DIVERGENCE_BOUND,
+};
 use teleop_sim::SimError;
 
 /// Arguments of `teleop simulate`.
@@ -199,7 +201,12 @@ fn metrics_text(m: &RunMetrics, kind: SystemKind) -> String {
             num(l.lag),
             num(l.correlation)
         )),
-        None => s.push_str("lag: not computable (constant signal or short run)\n"),
+        None => s.push_str(&format!(
+            "lag: not computable ({})\n",
+            m.lag_reason
+                .as_deref()
+                .map_or("no reason given", |r| r.trim_start_matches("lag: "))
+        )),
     }
     s.push_str(&format!(
         "oscillation index (position error energy above 2 Hz): {}\n",
@@ -213,6 +220,49 @@ fn metrics_text(m: &RunMetrics, kind: SystemKind) -> String {
     ));
     s.push_str(&format!("largest |{follow}|: {} m\n", num(m.max_follower)));
     s
+}
+
+/// A run whose signals left [`DIVERGENCE_BOUND`] is a failed computation (exit 1), not a table
+/// of infinities: the error says when, which signal, and the metrics of the run up to then.
+fn check_divergence(run: &SimRun) -> Result<()> {
+    let Some(d) = run.divergence() else {
+        return Ok(());
+    };
+    let value = if d.value.is_finite() {
+        format!(
+            "reached {} (beyond ±{})",
+            num(d.value),
+            num(DIVERGENCE_BOUND)
+        )
+    } else {
+        format!(
+            "became {}",
+            if d.value.is_nan() { "NaN" } else { "infinite" }
+        )
+    };
+    let before = run.truncated(d.finite_samples);
+    let upto = match before.metrics() {
+        Ok(m) if d.finite_samples >= 2 => {
+            let (lead, follow) = match run.kind {
+                SystemKind::Human => ("x_o", "x_n"),
+                SystemKind::Robot => ("x_m", "x_s"),
+            };
+            format!(
+                "up to then ({} samples): RMS position error ({lead} - {follow}) {} m, RMS force \
+                 error {} N, largest |{follow}| {} m",
+                d.finite_samples,
+                num(m.rms_position_error),
+                num(m.rms_force_error),
+                num(m.max_follower)
+            )
+        }
+        _ => "no metrics: it diverged at its first samples".to_string(),
+    };
+    Err(anyhow::anyhow!(
+        "the simulation diverged at t = {} s: {} {value}; {upto}",
+        num(d.time),
+        teleop_lti::message::key(&d.signal)
+    ))
 }
 
 /// Which simulator ran.
@@ -280,6 +330,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
     }
     let (run, m, human) = if needs_human_engine(&scenario) {
         let h = simulate_human(&scenario).map_err(|e| classify(&source, e))?;
+        check_divergence(&h.run)?;
         let mm = teleop_model::scenario::human_architecture_spec(&scenario.architecture)
             .is_some_and(|a| a.model_mediated);
         let hm = h.metrics(mm).map_err(|e| classify(&source, e))?;
@@ -291,6 +342,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<Output> {
         (h.run, hm.base.clone(), Some((hm, engine)))
     } else {
         let run = run_simulation(&scenario).map_err(|e| classify(&source, e))?;
+        check_divergence(&run)?;
         let m = run.metrics().map_err(|e| classify(&source, e))?;
         (run, m, None)
     };
