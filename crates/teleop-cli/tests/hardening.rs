@@ -373,6 +373,10 @@ fn hardening_class3_limits_are_documented() {
     assert_eq!(row("simulated steps"), compact(MAX_SIMULATION_STEPS));
     assert_eq!(row("a delay, jitter"), compact(MAX_DELAY_STEPS));
     assert_eq!(row("`c2d` realises"), MAX_DELAY_SAMPLES.to_string());
+    assert_eq!(
+        row("sampled scenario"),
+        MAX_SAMPLED_DELAY_PERIODS.to_string()
+    );
     assert_eq!(row("frequency points"), MAX_GRID_POINTS.to_string());
     assert_eq!(row("Monte Carlo runs"), MAX_RUNS.to_string());
     assert_eq!(row("`teleop qc` sweep"), MAX_QC_CELLS.to_string());

@@ -18,6 +18,11 @@ pub const MAX_SIMULATION_STEPS: f64 = 2e6;
 /// one packet per step in flight.
 pub const MAX_DELAY_STEPS: f64 = 1e6;
 
+/// The longest channel delay of a sampled scenario, in sampling periods: each period of delay
+/// adds two states (one per direction) to the sampled loop, whose eigenvalues every analysis
+/// computes densely.
+pub const MAX_SAMPLED_DELAY_PERIODS: usize = 200;
+
 /// The longest input delay, in samples, that a discretisation realises exactly (one state per
 /// sample: the discretised system's order grows by this much).
 pub const MAX_DELAY_SAMPLES: usize = 10_000;

@@ -326,10 +326,7 @@ impl SamplingSpec {
     }
 }
 
-/// The longest channel delay of a sampled scenario, in sampling periods: each period of delay
-/// adds two states (one per direction) to the sampled loop, whose eigenvalues every analysis
-/// computes densely.
-pub const MAX_SAMPLED_DELAY_PERIODS: usize = 200;
+pub use teleop_lti::limits::MAX_SAMPLED_DELAY_PERIODS;
 
 /// The channel delay `delay` (s) of a sampled scenario as a whole number `d` of sampling
 /// periods `period` (s): the sampled loop models it exactly as `z^{−d}` in each direction
