@@ -63,7 +63,7 @@ fn hardening_class6_json_numbers_are_read_exactly() {
     // Regression: without float_roundtrip serde_json read some decimal strings one ulp off;
     // these were among them in a fresh-versus-resumed sweep.
     for x in [
-        0.1 + 0.2,
+        0.1_f64 + 0.2,
         1.0 / 3.0,
         2.2250738585072014e-308,
         4.9406564584124654e-324,
