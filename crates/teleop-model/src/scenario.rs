@@ -617,10 +617,20 @@ impl Scenario {
         })
     }
 
-    /// Parse and validate.
+    /// Parse and validate everything, `[simulation]` included (what `teleop simulate` reads).
     pub fn parse(src: &str) -> Result<Scenario, ScenarioError> {
         let s = Scenario::from_toml(src)?;
         s.validate(src)?;
+        Ok(s)
+    }
+
+    /// Parse and validate for the commands that do not simulate (`teleop analyze`, `teleop
+    /// robust`): as [`Scenario::parse`] but the values of `[simulation]` are not checked. The
+    /// same file serves `teleop simulate`, which checks them ([`Scenario::validate_simulation`]);
+    /// unknown keys and wrong types there are still errors (the file must parse).
+    pub fn parse_model(src: &str) -> Result<Scenario, ScenarioError> {
+        let s = Scenario::from_toml(src)?;
+        s.validate_model(src)?;
         Ok(s)
     }
 
@@ -650,9 +660,24 @@ impl Scenario {
         log_grid(lo, hi, n)
     }
 
-    /// Whole-file checks: values in range, the tables that the system kind and architecture need
-    /// present and the ones they do not use absent. `src` is the file text, for line numbers.
+    /// Whole-file checks: [`Scenario::validate_model`] and [`Scenario::validate_simulation`].
     pub fn validate(&self, src: &str) -> Result<(), ScenarioError> {
+        self.validate_model(src)?;
+        self.validate_simulation(src)
+    }
+
+    /// The checks of `[simulation]` (read by `teleop simulate` only): ranges, the step and
+    /// duration, the trajectory, and the human-loop engine's options. `src` is the file text,
+    /// for line numbers.
+    pub fn validate_simulation(&self, src: &str) -> Result<(), ScenarioError> {
+        self.validate_linear_simulation(src)?;
+        crate::sim_spec::validate_human_sim(self, src)
+    }
+
+    /// Whole-file checks but `[simulation]`: values in range, the tables that the system kind
+    /// and architecture need present and the ones they do not use absent. `src` is the file
+    /// text, for line numbers.
+    pub fn validate_model(&self, src: &str) -> Result<(), ScenarioError> {
         let err = |table: Option<&str>, key: Option<&str>, message: String| {
             let dotted = match (table, key) {
                 (Some(t), Some(k)) => format!("{t}.{k}"),
@@ -914,12 +939,10 @@ impl Scenario {
             delay_periods(d, s.period).map_err(|m| err(Some("channel"), Some("delay"), m))?;
         }
         self.validate_grid(src)?;
-        crate::uncertainty::validate_uncertainty(self, src)?;
-        self.validate_simulation(src)?;
-        crate::sim_spec::validate_human_sim(self, src)
+        crate::uncertainty::validate_uncertainty(self, src)
     }
 
-    fn validate_simulation(&self, src: &str) -> Result<(), ScenarioError> {
+    fn validate_linear_simulation(&self, src: &str) -> Result<(), ScenarioError> {
         let sim = &self.simulation;
         let err = |table: &str, key: &str, message: String| ScenarioError {
             line: line_of(src, Some(table), Some(key)),

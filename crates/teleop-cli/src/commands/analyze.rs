@@ -46,13 +46,34 @@ pub struct AnalyzeArgs {
     pub plots: Option<String>,
 }
 
-/// Read and validate the scenario of `args`; errors are [`InputError`]s naming the file.
+/// Read and validate the scenario of `args` for a command that does not simulate: the values
+/// of `[simulation]`, which only `teleop simulate` reads, are not checked
+/// ([`Scenario::parse_model`]); errors are [`InputError`]s naming the file.
 pub fn load(args: &AnalyzeArgs) -> Result<(String, Scenario)> {
+    let (name, text, scenario) = read(args)?;
+    scenario
+        .validate_model(&text)
+        .map_err(|e| InputError::new(&name, e.to_string()))?;
+    Ok((name, scenario))
+}
+
+/// [`load`] for `teleop simulate`: `[simulation]` checked too ([`Scenario::parse`]).
+pub fn load_for_simulation(args: &AnalyzeArgs) -> Result<(String, Scenario)> {
+    let (name, text, scenario) = read(args)?;
+    scenario
+        .validate(&text)
+        .map_err(|e| InputError::new(&name, e.to_string()))?;
+    Ok((name, scenario))
+}
+
+/// The file of `args` (or the built-in default, or stdin) and its scenario, parsed but not
+/// validated.
+fn read(args: &AnalyzeArgs) -> Result<(String, String, Scenario)> {
     let (name, text) = match args.file.as_deref() {
         None => (DEFAULT_NAME.to_string(), DEFAULT_SCENARIO.to_string()),
         Some(path) => crate::sysfile::read_source(path)?,
     };
-    let scenario = Scenario::parse(&text).map_err(|e| {
+    let scenario = Scenario::from_toml(&text).map_err(|e| {
         let looks_like_system = text.trim_start().starts_with('{')
             || ["num", "den", "a", "b"].iter().any(|k| {
                 text.lines()
@@ -66,7 +87,7 @@ pub fn load(args: &AnalyzeArgs) -> Result<(String, Scenario)> {
         };
         InputError::new(&name, format!("{e}{hint}"))
     })?;
-    Ok((name, scenario))
+    Ok((name, text, scenario))
 }
 
 fn clist(v: &[Complex64]) -> Value {

@@ -6,7 +6,7 @@
 //! control) — then the human-loop engine ([`teleop_sim::human_loop::simulate_human`]) does, and
 //! the output adds its metrics and plots (energy; the estimate of model-mediated loops).
 
-use crate::commands::analyze::{load, scenario_json, AnalyzeArgs};
+use crate::commands::analyze::{load_for_simulation, scenario_json, AnalyzeArgs};
 use crate::error::InputError;
 use crate::render::num;
 use crate::svg::{Plot, Series, Style};
@@ -308,7 +308,7 @@ fn engine_text(m: &HumanMetrics) -> String {
 
 /// Run `teleop simulate`.
 pub fn simulate(args: &SimulateArgs) -> Result<Output> {
-    let (source, mut scenario) = load(&AnalyzeArgs {
+    let (source, mut scenario) = load_for_simulation(&AnalyzeArgs {
         file: Some(args.file.clone()),
         json: args.json,
         w: None,
