@@ -161,10 +161,19 @@ pub fn parse(text: &str, format: Format, source: &str) -> Result<System, InputEr
 
 /// A TOML error on one line: "line L, column C: reason".
 pub fn toml_error(what: &str, text: &str, e: &toml::de::Error) -> String {
-    use teleop_model::scenario::{toml_position, toml_reason};
+    use teleop_model::scenario::{key_at, toml_position, toml_reason};
     let reason = toml_reason(text, e);
     match toml_position(text, e) {
-        Some((line, col)) => format!("invalid {what} at line {line}, column {col}: {reason}"),
+        Some((line, col)) => {
+            // the key of that line, e.g. `controller.gain_range` for a list of the wrong length
+            let key = key_at(text, line);
+            let key = if key.is_empty() || key.starts_with('[') {
+                String::new()
+            } else {
+                format!("{}: ", teleop_lti::message::key(&key))
+            };
+            format!("invalid {what} at line {line}, column {col}: {key}{reason}")
+        }
         None => format!("invalid {what}: {reason}"),
     }
 }

@@ -54,20 +54,28 @@ fn hardening_class5_c2d_with_a_huge_period_keeps_the_dc_gain() {
 
 #[test]
 fn hardening_class5_mu_of_a_tiny_matrix() {
-    // the matrix of examples/mu_matrix.json times 1e-200: both bounds came out 0
-    let re = [
-        [-0.803, 0.243, -1.656],
-        [0.656, 1.143, -0.453],
-        [0.43, 0.251, -0.394],
-    ];
-    let im = [
-        [-0.862, -2.033, 1.41],
-        [-0.048, 2.522, 0.826],
-        [0.278, -0.657, 1.392],
-    ];
+    // examples/mu_matrix.json ({"m": [[[re, im], ...], ...]}) times 1e-200: both bounds came
+    // out 0
+    let text = std::fs::read_to_string(example("mu_matrix.json")).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
     let file = |k: f64| {
-        let pairs: Vec<Vec<[f64; 2]>> = (0..3)
-            .map(|i| (0..3).map(|j| [re[i][j] * k, im[i][j] * k]).collect())
+        let pairs: Vec<Vec<Vec<f64>>> = m["m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|row| {
+                row.as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|z| {
+                        z.as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|x| x.as_f64().unwrap() * k)
+                            .collect()
+                    })
+                    .collect()
+            })
             .collect();
         tmp_file(
             &format!("mu{k:e}.json"),

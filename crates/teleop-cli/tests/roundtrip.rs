@@ -60,10 +60,10 @@ proptest! {
 
 #[test]
 fn hardening_class6_json_numbers_are_read_exactly() {
-    // Regression: without float_roundtrip serde_json read some decimal strings one ulp off;
-    // these were among them in a fresh-versus-resumed sweep.
+    // Regression: without float_roundtrip serde_json may read a 17-digit decimal one ulp off;
+    // the hard cases: 17 significant digits, the subnormal and normal extremes.
     for x in [
-        0.1 + 0.2,
+        0.1f64 + 0.2,
         1.0 / 3.0,
         2.2250738585072014e-308,
         4.9406564584124654e-324,

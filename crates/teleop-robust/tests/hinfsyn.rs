@@ -559,10 +559,8 @@ fn unstable_lag(a: f64, b: f64) -> GenPlant {
 fn hardening_class5_hinfsyn_large_gamma_and_scaled_plants() {
     let p = unstable_lag(1.0, 1.0);
     for g in [3.0, 1e5, 1e10, 1e100, 1e150] {
-        let opts = HinfsynOptions {
-            gamma: Some(g),
-            ..HinfsynOptions::default()
-        };
+        let mut opts = HinfsynOptions::default();
+        opts.gamma = Some(g);
         let sol = hinfsyn(&p, &opts).unwrap_or_else(|e| panic!("gamma {g}: {e}"));
         assert_eq!(sol.gamma, g);
         let n = check_closed_loop(&p, &sol);
@@ -577,10 +575,7 @@ fn hardening_class5_hinfsyn_large_gamma_and_scaled_plants() {
         (1e5, 1e-5),
         (1e-3, 1e-3),
     ] {
-        let opts = HinfsynOptions {
-            gamma_max: 1e12,
-            ..HinfsynOptions::default()
-        };
+        let opts = HinfsynOptions::default();
         let p = unstable_lag(a, b);
         let sol = hinfsyn(&p, &opts).unwrap_or_else(|e| panic!("a {a} b {b}: {e}"));
         let want = 2.0 * a * b;

@@ -514,18 +514,22 @@ fn fast_complex_bound_agrees_with_the_lmi() {
     eprintln!("largest relative difference fast vs LMI: {worst:.2e}");
 }
 
-/// Entries so large that Mᴴ M overflows: no upper-bound certificate can be formed, and `mu`
-/// says so with a typed error instead of panicking; the lower bound alone (a normalised power
-/// iteration) still gives a destabilising Δ.
+/// Entries so large that Mᴴ M overflows: `mu` works on M scaled to entries of order one (issue
+/// 14 class 5; it used to fail with "no upper bound could be certified"), and the lower bound
+/// alone (a normalised power iteration) gives the same destabilising Δ, scaled.
 #[test]
-fn overflowing_matrix_is_a_typed_error_not_a_panic() {
+fn overflowing_matrix_is_scaled_not_a_failure() {
     let s = BlockStructure::parse("c1,c2x2").unwrap();
     let m0 = rand_mat(3, 3, 77);
     let big = Mat::from_fn(3, 3, |i, j| m0[(i, j)] * 1e200);
-    match mu(big.as_ref(), &s, &MuOptions::default()) {
-        Err(RobustError::Numerical(msg)) => assert!(msg.contains("certified"), "{msg}"),
-        other => panic!("expected a numerical error, got {other:?}"),
-    }
+    let r = mu(big.as_ref(), &s, &MuOptions::default()).unwrap();
+    let r0 = mu(m0.as_ref(), &s, &MuOptions::default()).unwrap();
+    assert!(
+        (r.upper / 1e200 / r0.upper - 1.0).abs() < 1e-5,
+        "{} vs {}",
+        r.upper,
+        r0.upper
+    );
     let lb = lower_bound(big.as_ref(), &s, &MuOptions::default()).unwrap();
     let l0 = lower_bound(m0.as_ref(), &s, &MuOptions::default()).unwrap();
     // μ(cM) = |c| μ(M): the same lower bound, scaled
@@ -580,17 +584,7 @@ fn upper_bound_never_exceeds_the_largest_singular_value() {
 /// (a regression: a looser stopping step gave lower = 0 here).
 #[test]
 fn mixed_structure_lower_bound_finds_a_real_delta() {
-    let re = [
-        [-0.803, 0.243, -1.656],
-        [0.656, 1.143, -0.453],
-        [0.43, 0.251, -0.394],
-    ];
-    let im = [
-        [-0.862, -2.033, 1.41],
-        [-0.048, 2.522, 0.826],
-        [0.278, -0.657, 1.392],
-    ];
-    let m = Mat::from_fn(3, 3, |i, j| C64::new(re[i][j], im[i][j]));
+    let m = example_matrix();
     let s = BlockStructure::parse("r1,c1,c1").unwrap();
     let r = mu(m.as_ref(), &s, &MuOptions::default()).unwrap();
     assert!(r.lower > 0.0, "no destabilising Delta: {r:?}");
@@ -647,7 +641,8 @@ fn hardening_class5_mu_of_tiny_and_huge_matrices() {
                 "{spec} 1e{e}: {}",
                 r.lower_bound.residual
             );
-            let sd = delta.singular_values().unwrap()[0];
+            // (σ̄ of αΔ, of order one: an SVD of entries 1e300 does not converge)
+            let sd = times(delta, a).singular_values().unwrap()[0] / a;
             assert!((sd * r.lower - 1.0).abs() < 1e-6, "{spec} 1e{e}: {sd}");
             // the upper bound alone as well
             let ub = upper_bound(times(&m, a).as_ref(), &s, &MuOptions::default()).unwrap();
