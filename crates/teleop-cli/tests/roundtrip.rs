@@ -66,7 +66,7 @@ fn hardening_class6_json_numbers_are_read_exactly() {
         0.1f64 + 0.2,
         1.0 / 3.0,
         2.2250738585072014e-308,
-        4.9406564584124654e-324,
+        f64::from_bits(1), // the smallest subnormal, 4.94e-324
         1.7976931348623157e308,
         0.30000000000000004,
         9007199254740993.0,
