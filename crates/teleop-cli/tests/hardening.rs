@@ -387,3 +387,16 @@ fn hardening_class3_limits_are_documented() {
         compact(teleop_sim::scenario_sim::DIVERGENCE_BOUND)
     )));
 }
+
+#[test]
+fn hardening_class4_an_overflowing_force_capability_is_refused_not_inf() {
+    // max_current = 1e308 A: "F_max = inf N" with exit 0
+    let text = set(&example_text("fpaa_seed002.toml"), "max_current", "1e308");
+    let f = scratch("fpaa_current.toml", &text);
+    fails(
+        &["fpaa", &f],
+        None,
+        2,
+        &["force capability overflows", "more than 1.8e308"],
+    );
+}

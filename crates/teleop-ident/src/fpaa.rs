@@ -396,6 +396,23 @@ pub fn design(d: &FpaaDesign) -> Result<FpaaSolution> {
     );
     let max_torque = eta * gear_ratio * k_t * max_current;
     let max_force = max_torque / lever;
+    if !(max_torque.is_finite() && max_force.is_finite()) {
+        // each input is finite, their product is not: no capability to print
+        let shown = |x: f64| {
+            if x.is_finite() {
+                teleop_lti::error::compact(x)
+            } else {
+                "more than 1.8e308".into()
+            }
+        };
+        return Err(IdentError::Invalid(format!(
+            "the force capability overflows: T_max = eta K_g K I_max = {} N m, F_max = T_max / L \
+             = {} N at L = {} m (the motor's numbers are beyond any physical drive)",
+            shown(max_torque),
+            shown(max_force),
+            teleop_lti::error::compact(lever)
+        )));
+    }
     if let Some(f) = m.required_force {
         let f = positive("motor.required_force", f)?;
         check(
