@@ -103,23 +103,39 @@ fn sites(text: &str) -> Vec<Site> {
 }
 
 /// The value perturbed up (an integer + 1, a float × 1.25, 0 → 0.01) or down (− 1, × 0.8).
-fn perturbed(v: &str, up: bool) -> String {
+fn perturbed(v: &str, step: Step) -> String {
     if v.contains(['.', 'e', 'E']) {
         let x: f64 = v.replace('_', "").parse().unwrap();
-        let y = match (x == 0.0, up) {
+        let y = match (x == 0.0, step) {
             (true, _) => 0.01,
-            (false, true) => 1.25 * x,
-            (false, false) => 0.8 * x,
+            (false, Step::Up) => 1.25 * x,
+            (false, Step::Down) => 0.8 * x,
+            (false, Step::Tenth) => 0.1 * x,
         };
         format!("{y:?}")
     } else {
         let x: i64 = v.replace('_', "").parse().unwrap();
-        format!("{}", if up { x + 1 } else { x - 1 })
+        let y = match step {
+            Step::Up => x + 1,
+            Step::Down => x - 1,
+            Step::Tenth => x / 10,
+        };
+        format!("{y}")
     }
 }
 
+/// How a value is perturbed: up and down by about 25 % (±1 for an integer), then to a tenth
+/// (a limit that binds nowhere in an example, such as an offset limit, binds when tightened
+/// tenfold).
+#[derive(Clone, Copy)]
+enum Step {
+    Up,
+    Down,
+    Tenth,
+}
+
 /// `text` with the value at `s` perturbed ([`perturbed`]).
-fn with_site(text: &str, s: &Site, up: bool) -> String {
+fn with_site(text: &str, s: &Site, step: Step) -> String {
     text.lines()
         .enumerate()
         .map(|(n, l)| {
@@ -127,7 +143,7 @@ fn with_site(text: &str, s: &Site, up: bool) -> String {
                 format!(
                     "{}{}{}",
                     &l[..s.start],
-                    perturbed(&l[s.start..s.end], up),
+                    perturbed(&l[s.start..s.end], step),
                     &l[s.end..]
                 )
             } else {
@@ -203,10 +219,11 @@ fn hardening_class1_every_accepted_key_matters() {
                     })
                     .clone();
                 checked += 1;
-                // up, and down if up changed nothing (a limit that does not bind when raised)
+                // up, then down if up changed nothing (a limit that does not bind when raised),
+                // then a tenth
                 let mut matters = false;
-                for up in [true, false] {
-                    match result(args, &with_site(&text, &site, up)) {
+                for step in [Step::Up, Step::Down, Step::Tenth] {
+                    match result(args, &with_site(&text, &site, step)) {
                         Ok(v) if v == base => continue,
                         Ok(_) => {}
                         Err((2, msg)) => {
@@ -233,22 +250,9 @@ fn hardening_class1_every_accepted_key_matters() {
         }
     }
     assert!(checked > 200, "{checked} checks");
-    // found by this test and not fixed yet: the offset limit of the human-loop engine changes
-    // nothing, raised or lowered by 20-25 %, in both wall examples (a limit that never binds
-    // there, or one that is not applied); the list must shrink, never grow
-    let known = [
-        "sim_mfp_wall.toml: simulation.rendering.d_max (teleop simulate)",
-        "sim_pfpf_wall.toml: simulation.rendering.d_max (teleop simulate)",
-    ];
-    let new: Vec<&String> = ignored
-        .iter()
-        .filter(|k| !known.contains(&k.as_str()))
-        .collect();
-    assert!(new.is_empty(), "keys read and then ignored:\n{new:?}");
-    assert_eq!(
-        ignored.len(),
-        known.len(),
-        "a known ignored key now matters: update the list"
+    assert!(
+        ignored.is_empty(),
+        "keys read and then ignored:\n{ignored:?}"
     );
 }
 

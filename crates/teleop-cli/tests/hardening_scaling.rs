@@ -125,3 +125,46 @@ fn hardening_class7_fpaa_gain_range_has_two_elements() {
         &["fpaa3.toml", "gain_range", "invalid length 3", "[lo, hi]"],
     );
 }
+
+/// Output of a run that exits 0 has no non-finite number where one is promised; a run that
+/// cannot give one fails with a reason.
+fn no_infinite_result(args: &[&str], stdin: Option<&str>) {
+    let r = common::run_with(args, stdin);
+    assert!(matches!(r.code, 0..=2), "{args:?}: exit {}", r.code);
+    if r.code == 0 {
+        for bad in ["inf ", "inf\n", "inf)", "inf,", "NaN", "nan"] {
+            assert!(
+                !r.stdout.contains(bad),
+                "{args:?} printed {bad:?}:\n{}",
+                r.stdout
+            );
+        }
+    } else {
+        assert_eq!(r.stderr.trim().lines().count(), 1, "{}", r.stderr);
+    }
+}
+
+#[test]
+fn hardening_class5_no_infinite_number_at_the_top_of_the_range() {
+    // hinfsyn of a plant whose D22 is 1e300: the closed-loop norm overflowed and was printed
+    let plant = tmp_file(
+        "hinf_d300.json",
+        r#"{"a": [[1.0]], "b": [[0.0, 1.0]], "c": [[0.0], [1.0]], "d": [[0.0, 1.0], [1.0, 1e300]]}"#,
+    );
+    no_infinite_result(
+        &["lti", "hinfsyn", &plant, "--nmeas", "1", "--ncon", "1"],
+        None,
+    );
+    // c2d of a transfer function whose leading coefficient is 2^64: the tf error estimate
+    // overflowed ("wrong by about inf relative")
+    let tf = tmp_file(
+        "tf_2p64.json",
+        r#"{"num": [-0.0, 1, 8, 3], "den": [18446744073709551617, 4, 6, 4]}"#,
+    );
+    no_infinite_result(&["lti", "c2d", &tf, "--dt", "0.1"], None);
+    // a sampled PEB with a 1e308 kg slave: every pole was called neutral with |Re| <= inf
+    let text = std::fs::read_to_string(example("robot_peb_sampled.toml")).unwrap();
+    let heavy = text.replace("m_s = 1.0 ", "m_s = 1e308 ");
+    assert_ne!(heavy, text);
+    no_infinite_result(&["analyze", "-"], Some(&heavy));
+}

@@ -58,7 +58,9 @@ use teleop_lti::error::compact;
 fn excess(value: f64, limit: f64) -> String {
     let pct = 100.0 * (value - limit) / limit.abs();
     if limit != 0.0 && pct.is_finite() {
-        format!("over by {}%", compact(pct))
+        // four significant digits are enough for a percentage (7.576%, not 7.575757576%)
+        let rounded: f64 = format!("{pct:.3e}").parse().unwrap_or(pct);
+        format!("over by {}%", compact(rounded))
     } else {
         format!("over by {}", compact(value - limit))
     }

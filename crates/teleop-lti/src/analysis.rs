@@ -249,8 +249,21 @@ impl Ss {
     /// Poles: the eigenvalues of `A` (computed after balancing, see
     /// [`crate::linalg::eigenvalues`]), sorted by real part then imaginary part. A static gain
     /// has none.
+    /// An eigenvalue that comes out non-finite (entries of `A` near the ends of the f64 range)
+    /// is an [`LtiError::OutOfRange`] error, not a pole at infinity.
     pub fn poles(&self) -> Result<Vec<C64>> {
-        eigenvalues(self.a().as_ref())
+        let p = eigenvalues(self.a().as_ref())?;
+        if p.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            return Err(LtiError::OutOfRange {
+                what: "a pole".into(),
+                reason: format!(
+                    "an eigenvalue of the {}-state matrix A overflowed; rescale the model \
+                     (its units) so the entries of A are nearer 1",
+                    self.nstates()
+                ),
+            });
+        }
+        Ok(p)
     }
 
     /// Whether the system is asymptotically stable: every pole has `Re λ < 0` (continuous) or

@@ -144,7 +144,13 @@ impl ClosedLoopPoles {
     /// Classify `poles` with the relative tolerance `rtol` (see [`NEUTRAL_RTOL`]).
     pub fn classify(mut poles: Vec<Complex64>, rtol: f64) -> Self {
         linalg::sort_complex(&mut poles);
-        let scale = poles.iter().map(|p| p.norm()).fold(1.0, f64::max);
+        // a sampled pole at z = 0 maps to Re s = −∞ (decaying in one step): it is stable and
+        // does not set the scale of the tolerance
+        let scale = poles
+            .iter()
+            .map(|p| p.norm())
+            .filter(|r| r.is_finite())
+            .fold(1.0, f64::max);
         let tolerance = rtol * scale;
         let neutral_modes: Vec<Complex64> = poles
             .iter()

@@ -142,6 +142,15 @@ pub fn hinfsyn(args: &HinfsynArgs) -> Result<Output> {
     let plant = GenPlant::new(ss, args.nmeas, args.ncon)?;
     let sol = synth(&plant, &opts)?;
     let d = &sol.diagnostics;
+    if !d.closed_loop_hinf.is_finite() {
+        // a controller whose closed loop cannot be checked is not a result (e.g. a feedthrough
+        // near the top of the f64 range makes the closed-loop norm overflow)
+        anyhow::bail!(
+            "a controller was found at gamma = {}, but its closed-loop H-infinity norm \
+             is beyond the f64 range and cannot be checked against gamma; rescale the plant",
+            num(sol.gamma)
+        );
+    }
     let file = SystemFile::from_ss(&sol.controller);
     let shift_json = match &d.pole_shift {
         Some(s) => json!({"epsilon": s.epsilon, "poles": complex_json(&s.poles)}),

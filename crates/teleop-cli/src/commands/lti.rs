@@ -401,11 +401,15 @@ pub fn c2d(args: &C2dArgs) -> Result<Output> {
         if err <= TF_OUTPUT_TOL {
             return Ok(Some(g));
         }
+        let how_wrong = if err.is_finite() {
+            format!("wrong by about {} relative", short(err))
+        } else {
+            "wrong beyond any bound (its error estimate overflows)".to_string()
+        };
         note = format!(
-            "(written as a state space: as a transfer function in z the result would be wrong \
-             by about {} relative, more than {}; the sampled poles are too close together for \
-             f64 coefficients)\n",
-            short(err),
+            "(written as a state space: as a transfer function in z the result would be \
+             {how_wrong}, more than {}; the sampled poles are too close together for f64 \
+             coefficients)\n",
             num(TF_OUTPUT_TOL)
         );
         Ok(None)
