@@ -54,6 +54,7 @@
 
 use crate::error::{IdentError, Result};
 use num_complex::Complex64;
+use teleop_lti::error::compact;
 
 /// The gear train: one ratio, or the ratios of the stages (multiplied).
 #[derive(Debug, Clone, PartialEq)]
@@ -264,7 +265,9 @@ pub fn design(d: &FpaaDesign) -> Result<FpaaSolution> {
             positive("controller.gain_range[0]", lo)?;
             if !(hi.is_finite() && hi >= lo) {
                 return Err(IdentError::Invalid(format!(
-                    "controller.gain_range must be [min, max] with min <= max, got [{lo}, {hi}]"
+                    "controller.gain_range must be [min, max] with min <= max, got [{}, {}]",
+                    compact(lo),
+                    compact(hi)
                 )));
             }
             Some((lo, hi))
@@ -341,7 +344,9 @@ pub fn design(d: &FpaaDesign) -> Result<FpaaSolution> {
     if let Some([lo, hi]) = d.signals.sensor_range {
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Err(IdentError::Invalid(format!(
-                "signals.sensor_range must be [min, max] with min <= max, got [{lo}, {hi}]"
+                "signals.sensor_range must be [min, max] with min <= max, got [{}, {}]",
+                compact(lo),
+                compact(hi)
             )));
         }
         check(
