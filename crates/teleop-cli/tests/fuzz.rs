@@ -21,11 +21,12 @@
 //! the assertion message, so it can be rerun by hand. A case killed at its time limit counts as
 //! passed (a long computation is not a crash) and is counted in the summary.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_teleop");
+mod common;
+use common::{repo_root, BIN};
 
 /// Cases run by `cargo test` (about 90 s on the dev binary on one core).
 const DEFAULT_CASES: usize = 400;
@@ -33,13 +34,6 @@ const DEFAULT_CASES: usize = 400;
 const DEFAULT_TIMEOUT_S: f64 = 10.0;
 /// The seed of the CI run.
 const DEFAULT_SEED: u64 = 0x7e1e_0b14;
-
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("the repository root exists")
-}
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name)
